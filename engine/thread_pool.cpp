@@ -1,0 +1,121 @@
+#include "engine/thread_pool.h"
+
+#include <immintrin.h>
+
+#include <algorithm>
+#include <memory>
+
+namespace exot {
+
+ThreadPool::ThreadPool(int threads) {
+    const int extra = std::max(1, threads) - 1;
+    for (int i = 0; i < extra; ++i) workers_.emplace_back([this, i] { worker_loop(i + 1); });
+}
+
+ThreadPool::~ThreadPool() {
+    {
+        std::lock_guard<std::mutex> lk(mu_);
+        stop_ = true;
+        generation_.fetch_add(1);
+    }
+    cv_.notify_all();
+    for (auto& t : workers_) t.join();
+}
+
+void ThreadPool::run_tasks(int worker) {
+    for (;;) {
+        const int64_t i = next_.fetch_add(1, std::memory_order_relaxed);
+        if (i >= job_n_) break;
+        (*job_)(i, worker);
+    }
+}
+
+void ThreadPool::worker_loop(int index) {
+    uint64_t seen = 0;
+    for (;;) {
+        // Spin a little: the next node's job usually follows within microseconds.
+        uint64_t g = generation_.load(std::memory_order_acquire);
+        for (int spin = 0; g == seen && spin < 20000; ++spin) {
+            _mm_pause();
+            g = generation_.load(std::memory_order_acquire);
+        }
+        if (g == seen) {
+            std::unique_lock<std::mutex> lk(mu_);
+            cv_.wait(lk, [&] { return generation_.load() != seen; });
+            g = generation_.load();
+        }
+        seen = g;
+        {
+            std::lock_guard<std::mutex> lk(mu_);
+            if (stop_) return;
+        }
+        run_tasks(index);
+        busy_.fetch_sub(1, std::memory_order_acq_rel);
+    }
+}
+
+void ThreadPool::parallel_for(int64_t n, const std::function<void(int64_t, int)>& fn) {
+    if (n <= 0) return;
+    if (workers_.empty() || n == 1) {
+        for (int64_t i = 0; i < n; ++i) fn(i, 0);
+        return;
+    }
+    {
+        std::lock_guard<std::mutex> lk(mu_);
+        job_ = &fn;
+        job_n_ = n;
+        next_.store(0, std::memory_order_relaxed);
+        busy_.store(static_cast<int>(workers_.size()), std::memory_order_relaxed);
+        generation_.fetch_add(1, std::memory_order_release);
+    }
+    cv_.notify_all();
+    run_tasks(0);
+    while (busy_.load(std::memory_order_acquire) != 0) _mm_pause();
+    job_ = nullptr;
+}
+
+namespace {
+std::mutex g_pool_mu;
+std::unique_ptr<ThreadPool> g_pool;
+int g_threads = 1;
+}  // namespace
+
+ThreadPool& global_pool() {
+    std::lock_guard<std::mutex> lk(g_pool_mu);
+    if (!g_pool) g_pool = std::make_unique<ThreadPool>(g_threads);
+    return *g_pool;
+}
+
+void set_num_threads(int threads) {
+    std::lock_guard<std::mutex> lk(g_pool_mu);
+    threads = std::max(1, threads);
+    if (g_pool && g_threads == threads) return;
+    g_threads = threads;
+    g_pool = std::make_unique<ThreadPool>(threads);
+}
+
+int num_threads() {
+    std::lock_guard<std::mutex> lk(g_pool_mu);
+    return g_threads;
+}
+
+int hardware_threads() {
+    const unsigned n = std::thread::hardware_concurrency();
+    return n == 0 ? 1 : static_cast<int>(n);
+}
+
+void parallel_range(int64_t n, int64_t min_chunk, const std::function<void(int64_t, int64_t)>& fn) {
+    if (n <= 0) return;
+    ThreadPool& pool = global_pool();
+    const int64_t parts = std::min<int64_t>(pool.size(), std::max<int64_t>(1, n / std::max<int64_t>(1, min_chunk)));
+    if (parts <= 1) {
+        fn(0, n);
+        return;
+    }
+    pool.parallel_for(parts, [&](int64_t p, int) {
+        const int64_t b = n * p / parts, e = n * (p + 1) / parts;
+        if (b < e) fn(b, e);
+    });
+}
+
+}  // namespace exot

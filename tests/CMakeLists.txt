@@ -1,0 +1,52 @@
+# Every tests/test_*.cpp is one doctest executable registered with CTest.
+# Files named tests/fixture_*.cpp need ../shared/fixtures (or $EXOT_FIXTURES) and the seed-1
+# checkpoint that the `make_seed1_weights` test writes into the build tree; without the
+# fixtures they exit 77 (reported as skipped) unless EXOT_REQUIRE_FIXTURES=1, as in CI.
+find_path(DOCTEST_INCLUDE doctest/doctest.h REQUIRED)
+find_program(SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+
+set(EXOT_TESTDATA ${CMAKE_BINARY_DIR}/testdata)
+file(MAKE_DIRECTORY ${EXOT_TESTDATA})
+
+add_library(exot_test_support STATIC test_support.cpp)
+target_include_directories(exot_test_support PUBLIC ${DOCTEST_INCLUDE})
+target_link_libraries(exot_test_support PUBLIC exot_tracker)
+target_compile_definitions(exot_test_support PUBLIC
+  EXOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" EXOT_BINARY_DIR="${CMAKE_BINARY_DIR}"
+  EXOT_TESTDATA_DIR="${EXOT_TESTDATA}" EXOT_PYTHON="${SYSTEM_PYTHON}")
+
+# Writes testdata/seed1.pth.tar (fixtures' gen_weights.py) and testdata/seed1.exot (our converter).
+add_test(NAME make_seed1_weights
+  COMMAND ${CMAKE_COMMAND} -E env EXOT_PYTHON=${SYSTEM_PYTHON}
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/make_seed1_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
+set_tests_properties(make_seed1_weights PROPERTIES FIXTURES_SETUP seed1 SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# Writes testdata/tiny.exot: a small seeded model for the unit tests (no fixtures needed).
+add_test(NAME make_tiny_weights
+  COMMAND ${CMAKE_COMMAND} -E env EXOT_PYTHON=${SYSTEM_PYTHON}
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/make_tiny_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
+set_tests_properties(make_tiny_weights PROPERTIES FIXTURES_SETUP tiny TIMEOUT 300)
+
+# The converter: bit-exact round trip of seed 1 and refusal of bad checkpoints.
+add_test(NAME convert_roundtrip
+  COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/convert_roundtrip.py ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
+set_tests_properties(convert_roundtrip PROPERTIES FIXTURES_REQUIRED "seed1;tiny" TIMEOUT 600 SKIP_RETURN_CODE 77)
+
+file(GLOB UNIT_TESTS CONFIGURE_DEPENDS test_*.cpp)
+foreach(src ${UNIT_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE exot_test_support)
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 FIXTURES_REQUIRED tiny ENVIRONMENT "EXOT_BIN=$<TARGET_FILE:exot>")
+endforeach()
+
+file(GLOB FIXTURE_TESTS CONFIGURE_DEPENDS fixture_*.cpp)
+foreach(src ${FIXTURE_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE exot_test_support)
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77 FIXTURES_REQUIRED "seed1;tiny"
+    ENVIRONMENT "EXOT_BIN=$<TARGET_FILE:exot>")
+endforeach()

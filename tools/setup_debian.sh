@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Installs everything the build, the tests and the tools need, from Debian's packages only.
+# Run as root (or with sudo). Safe to run again: already-installed packages are kept.
+set -euo pipefail
+PACKAGES=(
+  build-essential cmake pkg-config file      # compiler, build, `file` for the static-binary check
+  libopenblas-dev                            # baseline GEMM path of the benchmark, and tests
+  libstb-dev                                 # stb_image: PNG/JPEG decoding
+  doctest-dev                                # unit tests
+  libopencv-core-dev libopencv-imgproc-dev   # tests only: our resize is checked against OpenCV's
+  python3-torch python3-numpy                # tools/convert_weights.py and test fixtures (/usr/bin/python3)
+)
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "installing: ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+echo "setup: all packages present"

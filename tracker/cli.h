@@ -1,0 +1,8 @@
+// The exot subcommands; each returns the process exit code (0 ok, 1 runtime error, 2 usage).
+#pragma once
+
+namespace exot {
+
+int cmd_info(int argc, char** argv);
+
+}  // namespace exot

@@ -1,0 +1,37 @@
+// exot: the command-line front end. Every failure ends in one line on stderr and a non-zero
+// exit code: 1 for bad input or a runtime error, 2 for bad usage.
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+
+#include "tracker/cli.h"
+#include "tracker/cli_args.h"
+
+namespace {
+
+const char* kUsage =
+    "usage: exot COMMAND [options]\n"
+    "  info WEIGHTS.exot        describe and verify a weights file\n"
+    "  info --cpu               the CPU features the kernels dispatch on\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
+        std::fputs(kUsage, argc < 2 ? stderr : stdout);
+        return argc < 2 ? 2 : 0;
+    }
+    const std::string cmd = argv[1];
+    try {
+        if (cmd == "info") return exot::cmd_info(argc - 2, argv + 2);
+        std::fprintf(stderr, "exot: unknown command '%s'\n%s", cmd.c_str(), kUsage);
+        return 2;
+    } catch (const exot::UsageError& e) {
+        std::fprintf(stderr, "exot %s: %s\n", cmd.c_str(), e.what());
+        return 2;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "exot %s: %s\n", cmd.c_str(), e.what());
+        return 1;
+    }
+}

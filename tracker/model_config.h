@@ -1,0 +1,62 @@
+// The EXOT model's hyper-parameters and tracker defaults, read from a weights file's config
+// section (keys in weights_format/FORMAT.md) and checked for consistency.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace exot {
+
+class WeightsConfig;
+
+enum class OdinVersion { Ori, H, G };  // score = max f, max h, or g
+const char* odin_version_name(OdinVersion v);
+bool parse_odin_version(const std::string& s, OdinVersion* out);
+
+struct ExotConfig {
+    std::string model = "exot-st";
+    std::string backbone = "resnet50";
+    std::vector<int> backbone_layers{3, 4, 6};
+    int backbone_width = 64;
+    int hidden_dim = 256;
+    int num_heads = 8;
+    int ffn_dim = 2048;
+    int enc_layers = 6;
+    int dec_layers = 6;
+    int num_queries = 1;
+    std::array<int, 4> corner_channels{256, 128, 64, 32};
+    int cls_head_layers = 3;
+    bool ood_head = true;
+    int ood_classes = 53;
+    int ood_reduce_dim = 512;
+    std::array<int, 2> ood_mlp_dims{256, 256};
+    int template_size = 128;
+    double template_factor = 2.0;
+    int search_size = 320;
+    double search_factor = 5.0;
+    int feature_stride = 16;
+    std::array<float, 3> norm_mean{0.485f, 0.456f, 0.406f};
+    std::array<float, 3> norm_std{0.229f, 0.224f, 0.225f};
+    int update_interval = 10;
+    double update_threshold = 0.5;
+    double odin_epsilon = 0.0025;
+    OdinVersion odin_version = OdinVersion::Ori;
+    double exit_threshold = 0.55;
+    int exit_window = 20;
+
+    // Derived sizes.
+    int backbone_channels() const;       // layer3 outputs (1024 for ResNet-50)
+    int template_feat() const { return template_size / feature_stride; }   // 8
+    int search_feat() const { return search_size / feature_stride; }       // 20
+    int sequence_length() const;         // 2 templates + search tokens (528)
+    int head_dim() const { return hidden_dim / num_heads; }
+};
+
+// Throws WeightsError "FILE: config key 'k' ..." for a missing, malformed or inconsistent value.
+ExotConfig parse_exot_config(const WeightsConfig& cfg);
+
+// Human-readable "key = value" lines, for `exot info`.
+std::string describe_config(const ExotConfig& c);
+
+}  // namespace exot

@@ -1,0 +1,205 @@
+// Mapping and validating a .exot file. Every read of the mapping below is preceded by a
+// bounds check against the file size, so a corrupt file can only produce an error message.
+#include "weights_format/weights_file.h"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+
+namespace exot {
+namespace {
+
+constexpr char kMagic[8] = {'E', 'X', 'O', 'T', 'W', 'T', 'S', '\0'};
+constexpr uint32_t kVersion = 1;
+constexpr uint64_t kHeaderSize = 128;
+constexpr uint64_t kEntrySize = 128;
+constexpr uint64_t kNameBytes = 80;
+constexpr uint64_t kMaxTensors = 100000;
+constexpr uint64_t kAlign = 64;
+
+template <typename T>
+T load(const uint8_t* p) {
+    T v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+
+// a + b <= limit without overflow.
+bool fits(uint64_t a, uint64_t b, uint64_t limit) { return a <= limit && b <= limit - a; }
+
+std::string fmt_u64(uint64_t v) { return std::to_string(v); }
+
+}  // namespace
+
+const char* dtype_name(DType t) {
+    switch (t) {
+        case DType::F32: return "f32";
+        case DType::I64: return "i64";
+        case DType::BF16: return "bf16";
+    }
+    return "?";
+}
+
+size_t dtype_size(DType t) {
+    switch (t) {
+        case DType::F32: return 4;
+        case DType::I64: return 8;
+        case DType::BF16: return 2;
+    }
+    return 0;
+}
+
+int64_t TensorInfo::numel() const {
+    int64_t n = 1;
+    for (int64_t d : shape) n *= d;
+    return n;
+}
+
+void WeightsFile::fail(const std::string& what) const { throw WeightsError(path_ + ": " + what); }
+
+WeightsFile::WeightsFile(const std::string& path, const WeightsVerifyOptions& opt) : path_(path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) fail(std::string("cannot open: ") + std::strerror(errno));
+    struct stat st;
+    if (::fstat(fd, &st) != 0) {
+        const int e = errno;
+        ::close(fd);
+        fail(std::string("cannot stat: ") + std::strerror(e));
+    }
+    if (!S_ISREG(st.st_mode)) {
+        ::close(fd);
+        fail("not a regular file");
+    }
+    size_ = static_cast<uint64_t>(st.st_size);
+    if (size_ == 0) {
+        ::close(fd);
+        fail("file is empty");
+    }
+    void* m = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
+    const int e = errno;
+    ::close(fd);
+    if (m == MAP_FAILED) fail(std::string("cannot map: ") + std::strerror(e));
+    map_ = static_cast<const uint8_t*>(m);
+    try {
+        validate(opt);
+    } catch (...) {
+        ::munmap(const_cast<uint8_t*>(map_), size_);
+        map_ = nullptr;
+        throw;
+    }
+}
+
+WeightsFile::~WeightsFile() {
+    if (map_) ::munmap(const_cast<uint8_t*>(map_), size_);
+}
+
+const TensorInfo* WeightsFile::find(const std::string& name) const {
+    auto it = by_name_.find(name);
+    return it == by_name_.end() ? nullptr : &tensors_[it->second];
+}
+
+const TensorInfo& WeightsFile::get(const std::string& name) const {
+    const TensorInfo* t = find(name);
+    if (!t) fail("tensor '" + name + "' is missing");
+    return *t;
+}
+
+void WeightsFile::validate(const WeightsVerifyOptions& opt) {
+    if (size_ < kHeaderSize)
+        fail("truncated: " + fmt_u64(size_) + " bytes, smaller than the " + fmt_u64(kHeaderSize) + "-byte header");
+    if (std::memcmp(map_, kMagic, sizeof kMagic) != 0) fail("bad magic: not an .exot weights file");
+    version_ = load<uint32_t>(map_ + 8);
+    if (version_ != kVersion)
+        fail("unsupported version " + std::to_string(version_) + " (this reader knows version " +
+             std::to_string(kVersion) + ")");
+    if (load<uint32_t>(map_ + 12) != kHeaderSize) fail("bad header size " + std::to_string(load<uint32_t>(map_ + 12)));
+    const uint64_t file_size = load<uint64_t>(map_ + 16);
+    const uint64_t cfg_off = load<uint64_t>(map_ + 24), cfg_size = load<uint64_t>(map_ + 32);
+    const uint64_t tab_off = load<uint64_t>(map_ + 40), count = load<uint64_t>(map_ + 48);
+    const uint64_t data_off = load<uint64_t>(map_ + 56), data_size = load<uint64_t>(map_ + 64);
+    const uint32_t cfg_crc = load<uint32_t>(map_ + 72), tab_crc = load<uint32_t>(map_ + 76);
+
+    if (file_size != size_)
+        fail("truncated or padded: header says " + fmt_u64(file_size) + " bytes, file has " + fmt_u64(size_));
+    if (cfg_off < kHeaderSize || !fits(cfg_off, cfg_size, size_))
+        fail("config section [" + fmt_u64(cfg_off) + ", +" + fmt_u64(cfg_size) + ") lies outside the file");
+    if (count == 0 || count > kMaxTensors) fail("implausible tensor count " + fmt_u64(count));
+    if (tab_off < kHeaderSize || !fits(tab_off, count * kEntrySize, size_))
+        fail("tensor table (" + fmt_u64(count) + " entries at " + fmt_u64(tab_off) + ") lies outside the file");
+    if (data_off % kAlign != 0) fail("data offset " + fmt_u64(data_off) + " is not 64-byte aligned");
+    if (data_off < kHeaderSize || !fits(data_off, data_size, size_))
+        fail("data section [" + fmt_u64(data_off) + ", +" + fmt_u64(data_size) + ") lies outside the file");
+    if (crc32(map_ + cfg_off, cfg_size) != cfg_crc) fail("config checksum mismatch (corrupt config section)");
+    if (crc32(map_ + tab_off, count * kEntrySize) != tab_crc) fail("tensor table checksum mismatch (corrupt table)");
+
+    config_ = parse_config(std::string(reinterpret_cast<const char*>(map_ + cfg_off), cfg_size), path_);
+
+    const uint8_t* data = map_ + data_off;
+    tensors_.reserve(count);
+    for (uint64_t i = 0; i < count; ++i) {
+        const uint8_t* e = map_ + tab_off + i * kEntrySize;
+        TensorInfo t;
+        const void* nul = std::memchr(e, '\0', kNameBytes);
+        if (!nul) fail("tensor #" + fmt_u64(i) + ": name is not NUL-terminated");
+        t.name.assign(reinterpret_cast<const char*>(e), static_cast<const uint8_t*>(nul) - e);
+        const std::string who = "tensor '" + t.name + "'";
+        if (t.name.empty()) fail("tensor #" + fmt_u64(i) + ": empty name");
+        const uint32_t dt = load<uint32_t>(e + 80), ndim = load<uint32_t>(e + 84);
+        if (dt > 2) fail(who + ": unknown dtype " + std::to_string(dt));
+        t.dtype = static_cast<DType>(dt);
+        if (ndim > 4) fail(who + ": rank " + std::to_string(ndim) + " > 4");
+        uint64_t numel = 1;
+        for (uint32_t d = 0; d < 4; ++d) {
+            const uint32_t v = load<uint32_t>(e + 88 + 4 * d);
+            if (d < ndim) {
+                if (v == 0) fail(who + ": dimension " + std::to_string(d) + " is 0");
+                numel *= v;  // <= 2^32 per dim, and checked against the file size below
+                if (numel > size_) fail(who + ": shape is larger than the file");
+                t.shape.push_back(v);
+            } else if (v != 0) {
+                fail(who + ": unused dimension " + std::to_string(d) + " is not 0");
+            }
+        }
+        t.offset = load<uint64_t>(e + 104);
+        t.nbytes = load<uint64_t>(e + 112);
+        t.crc32 = load<uint32_t>(e + 120);
+        if (t.nbytes != numel * dtype_size(t.dtype))
+            fail(who + ": byte size " + fmt_u64(t.nbytes) + " does not match shape " + std::to_string(numel) +
+                 " x " + dtype_name(t.dtype));
+        if (t.offset % kAlign != 0) fail(who + ": offset " + fmt_u64(t.offset) + " is not 64-byte aligned");
+        if (!fits(t.offset, t.nbytes, data_size))
+            fail(who + ": data [" + fmt_u64(t.offset) + ", +" + fmt_u64(t.nbytes) + ") lies past the end of the data section");
+        if (by_name_.count(t.name)) fail(who + ": appears twice");
+        t.data = data + t.offset;
+        by_name_[t.name] = tensors_.size();
+        tensors_.push_back(std::move(t));
+    }
+
+    // No two tensors share bytes.
+    std::vector<const TensorInfo*> order;
+    for (const TensorInfo& t : tensors_) order.push_back(&t);
+    std::sort(order.begin(), order.end(), [](const TensorInfo* a, const TensorInfo* b) { return a->offset < b->offset; });
+    for (size_t i = 1; i < order.size(); ++i)
+        if (order[i - 1]->offset + order[i - 1]->nbytes > order[i]->offset)
+            fail("tensors '" + order[i - 1]->name + "' and '" + order[i]->name + "' overlap");
+
+    for (const TensorInfo& t : tensors_) {
+        if (opt.checksums && crc32(t.data, t.nbytes) != t.crc32)
+            fail("tensor '" + t.name + "': checksum mismatch (corrupt data)");
+        if (opt.finite && t.dtype == DType::F32) {
+            const float* f = t.f32();
+            for (int64_t j = 0, n = t.numel(); j < n; ++j)
+                if (!std::isfinite(f[j]))
+                    fail("tensor '" + t.name + "': non-finite value " + (std::isnan(f[j]) ? "NaN" : "Inf") +
+                         " at element " + std::to_string(j));
+        }
+    }
+}
+
+}  // namespace exot
