@@ -33,6 +33,7 @@ add_test(NAME convert_roundtrip
 set_tests_properties(convert_roundtrip PROPERTIES FIXTURES_REQUIRED "seed1;tiny" TIMEOUT 600 SKIP_RETURN_CODE 77)
 
 file(GLOB UNIT_TESTS CONFIGURE_DEPENDS test_*.cpp)
+list(FILTER UNIT_TESTS EXCLUDE REGEX ".*/test_support\\.cpp$")
 foreach(src ${UNIT_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
