@@ -25,7 +25,11 @@ endif()
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 # OpenBLAS is used only by the baseline path of the benchmark and by tests.
-find_library(OPENBLAS_LIB NAMES openblas REQUIRED)
+if(EXOT_STATIC)
+  find_library(OPENBLAS_LIB NAMES libopenblas.a REQUIRED)
+else()
+  find_library(OPENBLAS_LIB NAMES openblas REQUIRED)
+endif()
 find_path(OPENBLAS_INCLUDE cblas.h PATHS /usr/include/x86_64-linux-gnu/openblas-pthread /usr/include/openblas /usr/include REQUIRED)
 find_path(STB_INCLUDE stb_image.h PATHS /usr/include/stb REQUIRED)
 

@@ -51,3 +51,10 @@ foreach(src ${FIXTURE_TESTS})
   set_tests_properties(${name} PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77 FIXTURES_REQUIRED "seed1;tiny"
     ENVIRONMENT "EXOT_BIN=$<TARGET_FILE:exot>")
 endforeach()
+
+# test_resize compares the OpenCV-free resize and crop with OpenCV itself (Debian: libopencv-dev).
+find_package(OpenCV QUIET COMPONENTS core imgproc)
+if(OpenCV_FOUND AND TARGET test_resize)
+  target_link_libraries(test_resize PRIVATE ${OpenCV_LIBS})
+  target_compile_definitions(test_resize PRIVATE EXOT_HAVE_OPENCV=1)
+endif()

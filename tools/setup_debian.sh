@@ -4,6 +4,7 @@
 set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config file      # compiler, build, `file` for the static-binary check
+  libgfortran-12-dev                         # libgfortran.a, which the static libopenblas.a needs
   libopenblas-dev                            # baseline GEMM path of the benchmark, and tests
   libstb-dev                                 # stb_image: PNG/JPEG decoding
   doctest-dev                                # unit tests
