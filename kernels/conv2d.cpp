@@ -1,0 +1,128 @@
+#include "kernels/conv2d.h"
+
+#include <stdexcept>
+#include <string>
+
+#include "kernels/im2col.h"
+
+namespace exot {
+
+int conv_out_size(int in, int k, int stride, int pad) {
+    if (in <= 0 || k <= 0 || stride <= 0 || pad < 0)
+        throw std::invalid_argument("conv_out_size: non-positive extent, kernel or stride, or negative pad");
+    const int span = in + 2 * pad - k;
+    if (span < 0)
+        throw std::invalid_argument("conv_out_size: kernel " + std::to_string(k) + " larger than padded input " +
+                                    std::to_string(in + 2 * pad));
+    return span / stride + 1;
+}
+
+namespace {
+
+void check_shape(const Conv2dShape& s, const char* what) {
+    if (s.cin <= 0 || s.cout <= 0 || s.kh <= 0 || s.kw <= 0 || s.stride <= 0 || s.pad < 0)
+        throw std::invalid_argument(std::string(what) + ": invalid convolution shape");
+}
+
+Im2colGeometry geometry(const Conv2dShape& s, int H, int W) {
+    return Im2colGeometry{H, W, s.cin, s.kh, s.kw, s.stride, s.pad,
+                          conv_out_size(H, s.kh, s.stride, s.pad), conv_out_size(W, s.kw, s.stride, s.pad)};
+}
+
+bool is_pointwise(const Conv2dShape& s) { return s.kh == 1 && s.kw == 1 && s.pad == 0; }
+
+}  // namespace
+
+std::vector<float> conv_weight_matrix(const Conv2dShape& s, const float* w_oihw, const float* scale) {
+    const int64_t K = static_cast<int64_t>(s.kh) * s.kw * s.cin;
+    std::vector<float> m(static_cast<size_t>(s.cout * K));
+    for (int o = 0; o < s.cout; ++o) {
+        const float f = scale ? scale[o] : 1.f;
+        for (int ci = 0; ci < s.cin; ++ci)
+            for (int ky = 0; ky < s.kh; ++ky)
+                for (int kx = 0; kx < s.kw; ++kx)
+                    m[static_cast<size_t>(o * K + (ky * s.kw + kx) * s.cin + ci)] =
+                        f * w_oihw[((static_cast<int64_t>(o) * s.cin + ci) * s.kh + ky) * s.kw + kx];
+    }
+    return m;
+}
+
+Conv2dLayer make_conv2d(const Conv2dShape& s, const float* w_oihw, const float* bias_or_null,
+                        const float* bn_scale_or_null, const float* bn_shift_or_null) {
+    check_shape(s, "make_conv2d");
+    if (!w_oihw) throw std::invalid_argument("make_conv2d: null weights");
+    const int64_t K = static_cast<int64_t>(s.kh) * s.kw * s.cin;
+    const std::vector<float> m = conv_weight_matrix(s, w_oihw, bn_scale_or_null);
+    Conv2dLayer c;
+    c.s = s;
+    c.w = pack_weights(m.data(), s.cout, K, K);
+    if (bias_or_null || bn_shift_or_null) {
+        c.bias.resize(static_cast<size_t>(s.cout));
+        for (int o = 0; o < s.cout; ++o) {
+            const float b = bias_or_null ? bias_or_null[o] : 0.f;
+            const float sc = bn_scale_or_null ? bn_scale_or_null[o] : 1.f;
+            c.bias[static_cast<size_t>(o)] = b * sc + (bn_shift_or_null ? bn_shift_or_null[o] : 0.f);
+        }
+    }
+    return c;
+}
+
+size_t conv2d_scratch_floats(const Conv2dLayer& c, int H, int W) {
+    const Im2colGeometry g = geometry(c.s, H, W);
+    if (is_pointwise(c.s)) {
+        if (c.s.stride == 1) return 0;
+        return static_cast<size_t>(g.Ho) * g.Wo * c.s.cin;
+    }
+    return static_cast<size_t>(g.Ho) * g.Wo * static_cast<size_t>(g.cols());
+}
+
+void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out, const float* residual,
+                 bool relu, float* scratch) {
+    if (c.w.empty()) throw std::invalid_argument("conv2d_nhwc: layer not initialised");
+    if (!in || !out) throw std::invalid_argument("conv2d_nhwc: null input or output");
+    const Im2colGeometry g = geometry(c.s, H, W);
+    const int64_t M = static_cast<int64_t>(g.Ho) * g.Wo;
+    GemmEpilogue ep;
+    ep.bias = c.bias.empty() ? nullptr : c.bias.data();
+    ep.residual = residual;
+    ep.ldr = c.s.cout;
+    ep.relu = relu;
+    if (is_pointwise(c.s) && c.s.stride == 1) {
+        gemm_packed(M, in, c.s.cin, c.w, out, c.s.cout, ep);
+        return;
+    }
+    if (!scratch) throw std::invalid_argument("conv2d_nhwc: this convolution needs scratch");
+    if (is_pointwise(c.s)) {
+        gather_strided_pixels(g, in, scratch);
+        gemm_packed(M, scratch, c.s.cin, c.w, out, c.s.cout, ep);
+        return;
+    }
+    im2col_nhwc(g, in, scratch);
+    gemm_packed(M, scratch, g.cols(), c.w, out, c.s.cout, ep);
+}
+
+void conv2d_reference_nhwc(const Conv2dShape& s, const float* w_oihw, const float* bias_or_null,
+                           const float* in, int H, int W, float* out) {
+    check_shape(s, "conv2d_reference_nhwc");
+    const int Ho = conv_out_size(H, s.kh, s.stride, s.pad), Wo = conv_out_size(W, s.kw, s.stride, s.pad);
+    for (int oy = 0; oy < Ho; ++oy)
+        for (int ox = 0; ox < Wo; ++ox)
+            for (int o = 0; o < s.cout; ++o) {
+                double acc = bias_or_null ? bias_or_null[o] : 0.0;
+                for (int ky = 0; ky < s.kh; ++ky) {
+                    const int iy = oy * s.stride - s.pad + ky;
+                    if (iy < 0 || iy >= H) continue;
+                    for (int kx = 0; kx < s.kw; ++kx) {
+                        const int ix = ox * s.stride - s.pad + kx;
+                        if (ix < 0 || ix >= W) continue;
+                        const float* px = in + (static_cast<int64_t>(iy) * W + ix) * s.cin;
+                        for (int ci = 0; ci < s.cin; ++ci)
+                            acc += static_cast<double>(px[ci]) *
+                                   w_oihw[((static_cast<int64_t>(o) * s.cin + ci) * s.kh + ky) * s.kw + kx];
+                    }
+                }
+                out[(static_cast<int64_t>(oy) * Wo + ox) * s.cout + o] = static_cast<float>(acc);
+            }
+}
+
+}  // namespace exot

@@ -1,0 +1,70 @@
+// 2-D convolution over channel-last feature maps ([H, W, C], batch 1) as GEMM:
+// out[Ho*Wo, cout] = cols[Ho*Wo, kh*kw*cin] * W^T, where cols is the im2col matrix with its
+// columns ordered (ky, kx, ci) so each (pixel, ky) run of kw*cin values is one contiguous copy
+// of the input row. 1x1 stride-1 convolutions skip im2col (the input already is the matrix).
+//
+// The input gradient (transposed convolution) is the reverse: cols = dY * W, then col2im
+// gathers the columns back onto the input pixels.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "kernels/gemm.h"
+
+namespace exot {
+
+struct Conv2dShape {
+    int cin, cout, kh, kw, stride, pad;
+};
+
+// Output extent along one axis; throws if the kernel does not fit the padded input.
+int conv_out_size(int in, int k, int stride, int pad);
+
+// OIHW weights as the GEMM matrix [cout, kh*kw*cin], columns ordered (ky, kx, ci) like the
+// im2col columns; row o multiplied by scale[o] when scale is given.
+std::vector<float> conv_weight_matrix(const Conv2dShape& s, const float* w_oihw, const float* scale_or_null);
+
+// A convolution ready to run: weights reordered to [cout, kh*kw*cin] and packed for the active
+// ISA; bias holds the merged bias (empty when there is none).
+struct Conv2dLayer {
+    Conv2dShape s;
+    PackedMatrix w;
+    std::vector<float> bias;
+};
+
+// w_oihw: [cout, cin, kh, kw]. A folded frozen BatchNorm (y = conv(x) * scale + shift) is
+// merged here: W'[o] = W[o] * scale[o], b'[o] = b[o] * scale[o] + shift[o]. Either BN pointer
+// may be null (scale 1 / shift 0).
+Conv2dLayer make_conv2d(const Conv2dShape& s, const float* w_oihw, const float* bias_or_null,
+                        const float* bn_scale_or_null, const float* bn_shift_or_null);
+
+// Scratch floats conv2d_nhwc needs for an H x W input (0 for 1x1 stride-1 without padding).
+size_t conv2d_scratch_floats(const Conv2dLayer& c, int H, int W);
+
+// in [H, W, cin] -> out [Ho, Wo, cout], zero padding; residual [Ho*Wo, cout] or null is added
+// before the relu. Runs on global_pool() (parallel im2col, then the threaded GEMM).
+void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out, const float* residual,
+                 bool relu, float* scratch);
+
+// Naive direct convolution (double accumulation) from OIHW weights: the test reference.
+void conv2d_reference_nhwc(const Conv2dShape& s, const float* w_oihw, const float* bias_or_null,
+                           const float* in, int H, int W, float* out);
+
+// Input gradient of a bias-free convolution: dY [Ho, Wo, cout] -> dX [H, W, cin], the
+// transposed convolution with the same weights, each output channel o optionally scaled by
+// out_scale[o] (a folded BatchNorm's scale).
+struct Conv2dInputGrad {
+    Conv2dShape s;
+    PackedMatrix wt;   // B = W as [cout, kh*kw*cin] (K = cout)
+};
+
+Conv2dInputGrad make_conv2d_input_grad(const Conv2dShape& s, const float* w_oihw, const float* out_scale_or_null);
+// H, W: the extent of the convolution's input (and so of dX).
+size_t conv2d_input_grad_scratch_floats(const Conv2dInputGrad& g, int H, int W);
+void conv2d_input_grad_nhwc(const Conv2dInputGrad& g, const float* dy, int H, int W, float* dx, float* scratch);
+// Scatter-add over every (output pixel, weight) pair in double: the test reference.
+void conv2d_input_grad_reference_nhwc(const Conv2dShape& s, const float* w_oihw, const float* dy, int H, int W,
+                                      float* dx);
+
+}  // namespace exot

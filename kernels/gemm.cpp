@@ -1,0 +1,395 @@
+// GEMM driver: weight packing, the blocking and threading around the per-ISA microkernels,
+// the portable microkernel, and the plain reference.
+#include "kernels/gemm.h"
+
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+#include "engine/thread_pool.h"
+#include "kernels/x86/gemm_x86.h"
+
+namespace exot {
+
+using gemm_detail::GemmKernel;
+using gemm_detail::GemmTile;
+
+// ---------------------------------------------------------------------------------------------
+// Packing
+
+PackedMatrix::PackedMatrix(int64_t k, int64_t n, Isa isa)
+    : n_(n), k_(k), isa_(isa), width_(panel_width_for(isa)) {
+    if (k < 0 || n < 0) throw std::invalid_argument("PackedMatrix: negative dimension");
+    const size_t count = static_cast<size_t>(num_panels() * k_ * width_);
+    data_ = aligned_alloc_floats(count);
+    std::memset(data_.get(), 0, std::max<size_t>(count, 1) * sizeof(float));
+}
+
+namespace {
+
+// dst gets panels of width w: dst[j*K*w + k*w + (n - j*w)] = B(k, n), zero past N.
+// B(k, n) = src[k*ld + n] (kn) or src[n*ld + k] (nk).
+void pack_panels(float* dst, const float* src, int64_t K, int64_t N, int64_t ld, bool nk, int w,
+                 int64_t panel_begin, int64_t panel_end) {
+    for (int64_t j = panel_begin; j < panel_end; ++j) {
+        float* p = dst + j * K * w;
+        const int64_t n0 = j * w;
+        const int64_t cols = std::min<int64_t>(w, N - n0);
+        if (!nk) {
+            for (int64_t k = 0; k < K; ++k) {
+                std::memcpy(p + k * w, src + k * ld + n0, static_cast<size_t>(cols) * sizeof(float));
+                for (int64_t c = cols; c < w; ++c) p[k * w + c] = 0.f;
+            }
+        } else {
+            // Transposing copy in blocks of 8 k so the source rows are read in short runs.
+            for (int64_t k0 = 0; k0 < K; k0 += 8) {
+                const int64_t k1 = std::min<int64_t>(K, k0 + 8);
+                for (int64_t c = 0; c < w; ++c) {
+                    if (c < cols) {
+                        const float* s = src + (n0 + c) * ld;
+                        for (int64_t k = k0; k < k1; ++k) p[k * w + c] = s[k];
+                    } else {
+                        for (int64_t k = k0; k < k1; ++k) p[k * w + c] = 0.f;
+                    }
+                }
+            }
+        }
+    }
+}
+
+void check_dims(const char* what, int64_t M, int64_t N, int64_t K) {
+    if (M < 0 || N < 0 || K < 0)
+        throw std::invalid_argument(std::string(what) + ": negative dimension");
+}
+
+}  // namespace
+
+PackedMatrix pack_weights(const float* w, int64_t N, int64_t K, int64_t ldw) {
+    check_dims("pack_weights", 0, N, K);
+    if (N > 0 && K > 0 && (w == nullptr || ldw < K))
+        throw std::invalid_argument("pack_weights: null weights or ldw < K");
+    PackedMatrix m(K, N, active_isa());
+    if (!m.empty()) {
+        const int64_t panels = m.num_panels();
+        parallel_range(panels, 1, [&](int64_t b, int64_t e) {
+            pack_panels(m.panel(0), w, K, N, ldw, true, m.panel_width(), b, e);
+        });
+    }
+    return m;
+}
+
+PackedMatrix pack_weights_kn(const float* b, int64_t K, int64_t N, int64_t ldb) {
+    check_dims("pack_weights_kn", 0, N, K);
+    if (N > 0 && K > 0 && (b == nullptr || ldb < N))
+        throw std::invalid_argument("pack_weights_kn: null matrix or ldb < N");
+    PackedMatrix m(K, N, active_isa());
+    if (!m.empty()) {
+        const int64_t panels = m.num_panels();
+        parallel_range(panels, 1, [&](int64_t bg, int64_t e) {
+            pack_panels(m.panel(0), b, K, N, ldb, false, m.panel_width(), bg, e);
+        });
+    }
+    return m;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Portable microkernel: 4 rows x 16-column slices, accumulators in a small array the compiler
+// keeps in (SSE) registers.
+
+namespace {
+
+constexpr int kScalarMr = 4;
+
+void scalar_tile(const GemmTile& t) {
+    GemmTile s = t;
+    for (int j0 = 0; j0 < t.nr; j0 += 16) {
+        float acc[kScalarMr][16] = {};
+        const float* b = t.b + j0;
+        for (int64_t k = 0; k < t.kc; ++k, b += t.b_stride) {
+            for (int r = 0; r < t.mr; ++r) {
+                const float av = t.a[r * t.lda + k];
+                for (int j = 0; j < 16; ++j) acc[r][j] += av * b[j];
+            }
+        }
+        s.c = t.c + j0;
+        s.nr = std::min(16, t.nr - j0);
+        s.bias = t.bias ? t.bias + j0 : nullptr;
+        s.residual = t.residual ? t.residual + j0 : nullptr;
+        gemm_detail::store_tile_generic(&acc[0][0], 16, s);
+    }
+}
+
+GemmKernel scalar_kernel() { return GemmKernel{kScalarMr, 16, &scalar_tile}; }
+
+// ---------------------------------------------------------------------------------------------
+// Driver
+
+// Blocking: kc bounds one B panel slice (kc x 32 floats = 32 KiB at 256) so it stays in L1
+// while the tiles of A stream past it; mc x kc is the A block a task re-reads from L2 for each
+// panel; nc bounds the B columns (kc x nc in L2) a task sweeps.
+//
+// A is read in place rather than packed into slivers: on the machines measured (Zen 5) the
+// broadcasts from 14 strided rows run as fast as from a packed sliver, so packing was pure
+// overhead (up to 2x slower at N = 64, where each A element is used by only 2 panels).
+struct Blocking {
+    int64_t kc = 256;
+    int64_t mc = 168;
+    int64_t nc = 512;
+};
+Blocking g_blocking;
+
+struct BView {
+    const float* data;   // panel j at data + j*K*width
+    int64_t K, N;
+    int width;
+    Isa isa;
+};
+
+struct Problem {
+    int64_t M;
+    const float* A;
+    int64_t lda;
+    BView B;
+    float* C;
+    int64_t ldc;
+    float alpha, beta;
+    GemmEpilogue ep;
+};
+
+GemmKernel pick_kernel(const BView& b) {
+    const int isa = std::min(static_cast<int>(b.isa), static_cast<int>(active_isa()));
+    if (isa >= static_cast<int>(Isa::Avx512) && b.width % 32 == 0) return gemm_detail::gemm_kernel_avx512();
+    if (isa >= static_cast<int>(Isa::Avx2)) return gemm_detail::gemm_kernel_avx2();
+    return scalar_kernel();
+}
+
+// Rows of A whose stride is a multiple of 2 KiB fall into one or two L1 sets, and the 14 rows
+// of a tile then evict each other. Such blocks are copied first to a buffer with a padded stride.
+bool stride_aliases(int64_t lda) { return (lda * static_cast<int64_t>(sizeof(float))) % 2048 == 0; }
+
+int64_t padded_stride(int64_t kc) {
+    int64_t ld = (kc + 15) / 16 * 16 + 16;
+    if (stride_aliases(ld)) ld += 16;
+    return ld;
+}
+
+// This thread's buffer for such a copy, reused across calls.
+float* a_copy_buffer(size_t floats) {
+    thread_local AlignedPtr buf;
+    thread_local size_t cap = 0;
+    if (floats > cap) {
+        buf = aligned_alloc_floats(floats);
+        cap = floats;
+    }
+    return buf.get();
+}
+
+// The task grid: M tiles split into bm blocks, N panels into bn blocks.
+struct Grid {
+    int64_t m_tiles, n_panels, bm, bn;
+    int64_t tasks() const { return bm * bn; }
+};
+
+Grid make_grid(int64_t M, int64_t N, int mr, int width, int threads) {
+    Grid g;
+    g.m_tiles = (M + mr - 1) / mr;
+    g.n_panels = (N + width - 1) / width;
+    const int64_t mc_tiles = std::max<int64_t>(1, g_blocking.mc / mr);
+    const int64_t nc_panels = std::max<int64_t>(1, g_blocking.nc / width);
+    g.bm = (g.m_tiles + mc_tiles - 1) / mc_tiles;
+    g.bn = (g.n_panels + nc_panels - 1) / nc_panels;
+    if (threads > 1) {
+        // Few tasks: make their count a multiple of the thread count so no thread idles at the
+        // end, splitting M first (the A block is then not shared) and N when M is exhausted.
+        const int64_t few = 8 * threads;
+        while (g.tasks() % threads != 0 && g.tasks() < few) {
+            if (g.bm < g.m_tiles) ++g.bm;
+            else if (g.bn < g.n_panels) ++g.bn;
+            else break;
+        }
+    }
+    return g;
+}
+
+void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t task) {
+    const int mr = kern.mr;
+    const int width = p.B.width;
+    const int64_t K = p.B.K, N = p.B.N;
+    const int64_t ib = task / g.bn, jb = task % g.bn;
+    const int64_t t0 = g.m_tiles * ib / g.bm, t1 = g.m_tiles * (ib + 1) / g.bm;
+    const int64_t j0 = g.n_panels * jb / g.bn, j1 = g.n_panels * (jb + 1) / g.bn;
+    if (t0 >= t1 || j0 >= j1) return;
+
+    // K blocks of equal length (a short last block would pay the C reload for little work).
+    const int64_t nkb = (K + g_blocking.kc - 1) / g_blocking.kc;
+    const int64_t kc_max = (K + nkb - 1) / nkb;
+
+    const int64_t m0 = t0 * mr, rows = std::min<int64_t>(p.M, t1 * mr) - m0;
+    const bool copy_a = rows > 1 && stride_aliases(p.lda);
+    const int64_t ld_copy = padded_stride(kc_max);
+    float* a_copy = copy_a ? a_copy_buffer(static_cast<size_t>(rows * ld_copy)) : nullptr;
+
+    GemmTile t;
+    t.b_stride = width;
+    t.ldc = p.ldc;
+    t.lda = copy_a ? ld_copy : p.lda;
+    t.alpha = p.alpha;
+    t.ldr = p.ep.ldr;
+    for (int64_t kb = 0; kb < nkb; ++kb) {
+        const int64_t k0 = kb * kc_max;
+        const int64_t kc = std::min<int64_t>(kc_max, K - k0);
+        const bool first = kb == 0, last = kb == nkb - 1;
+        t.kc = kc;
+        t.load_c = first ? p.beta != 0.f : true;
+        t.beta = first ? p.beta : 1.f;
+        t.relu = last && p.ep.relu;
+        if (copy_a)
+            for (int64_t r = 0; r < rows; ++r)
+                std::memcpy(a_copy + r * ld_copy, p.A + (m0 + r) * p.lda + k0, static_cast<size_t>(kc) * sizeof(float));
+        for (int64_t j = j0; j < j1; ++j) {
+            const int64_t n0 = j * width;
+            t.b = p.B.data + j * K * width + k0 * width;
+            t.nr = static_cast<int>(std::min<int64_t>(width, N - n0));
+            t.bias = first && p.ep.bias ? p.ep.bias + n0 : nullptr;
+            for (int64_t i = t0; i < t1; ++i) {
+                const int64_t mi = i * mr;
+                t.mr = static_cast<int>(std::min<int64_t>(mr, p.M - mi));
+                t.a = copy_a ? a_copy + (mi - m0) * ld_copy : p.A + mi * p.lda + k0;
+                t.c = p.C + mi * p.ldc + n0;
+                t.residual = first && p.ep.residual ? p.ep.residual + mi * p.ep.ldr + n0 : nullptr;
+                kern.run(t);
+            }
+        }
+    }
+}
+
+// K == 0: the product is zero; only beta*C and the epilogue remain.
+void run_empty_k(const Problem& p) {
+    const int64_t N = p.B.N;
+    for (int64_t m = 0; m < p.M; ++m) {
+        float* c = p.C + m * p.ldc;
+        for (int64_t n = 0; n < N; ++n) {
+            float v = p.beta != 0.f ? p.beta * c[n] : 0.f;
+            if (p.ep.bias) v += p.ep.bias[n];
+            if (p.ep.residual) v += p.ep.residual[m * p.ep.ldr + n];
+            if (p.ep.relu) v = std::max(v, 0.f);
+            c[n] = v;
+        }
+    }
+}
+
+void run_problem(const Problem& p, bool allow_threads) {
+    if (p.M == 0 || p.B.N == 0) return;
+    if (p.B.K == 0) {
+        run_empty_k(p);
+        return;
+    }
+    const GemmKernel kern = pick_kernel(p.B);
+    // Below ~2^17 multiply-adds a hand-off to the other thread costs about as much as the work.
+    const double macs = static_cast<double>(p.M) * static_cast<double>(p.B.N) * static_cast<double>(p.B.K);
+    ThreadPool* pool = nullptr;
+    int threads = 1;
+    if (allow_threads && macs >= 131072.0) {
+        pool = &global_pool();
+        threads = pool->size();
+    }
+    const Grid g = make_grid(p.M, p.B.N, kern.mr, p.B.width, threads);
+    if (threads <= 1 || g.tasks() == 1) {
+        for (int64_t task = 0; task < g.tasks(); ++task) run_task(p, kern, g, task);
+        return;
+    }
+    pool->parallel_for(g.tasks(), [&](int64_t task, int) { run_task(p, kern, g, task); });
+}
+
+void check_packed_args(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,
+                       const GemmEpilogue& ep) {
+    if (M < 0) throw std::invalid_argument("gemm_packed: negative M");
+    if (M == 0 || B.n() == 0) return;
+    if (!C || ldc < B.n()) throw std::invalid_argument("gemm_packed: null C or ldc < N");
+    if (B.k() > 0 && (!A || lda < B.k())) throw std::invalid_argument("gemm_packed: null A or lda < K");
+    if (ep.residual && ep.ldr < B.n()) throw std::invalid_argument("gemm_packed: residual ldr < N");
+}
+
+void packed_impl(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,
+                 const GemmEpilogue& ep, bool threads) {
+    check_packed_args(M, A, lda, B, C, ldc, ep);
+    Problem p{M, A, lda, BView{B.empty() ? nullptr : B.panel(0), B.k(), B.n(), B.panel_width(), B.isa()},
+              C, ldc, 1.f, 0.f, ep};
+    run_problem(p, threads);
+}
+
+void general_impl(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const float* B, int64_t ldb,
+                  bool trans_b, float* C, int64_t ldc, float alpha, float beta, bool threads) {
+    check_dims("gemm", M, N, K);
+    if (M == 0 || N == 0) return;
+    if (!C || ldc < N) throw std::invalid_argument("gemm: null C or ldc < N");
+    if (K > 0) {
+        if (!A || lda < K) throw std::invalid_argument("gemm: null A or lda < K");
+        if (!B || ldb < (trans_b ? K : N)) throw std::invalid_argument("gemm: null B or ldb too small");
+    }
+    const Isa isa = active_isa();
+    const int width = PackedMatrix::panel_width_for(isa);
+    const int64_t panels = (N + width - 1) / width;
+    // B packed per call into this thread's buffer.
+    thread_local AlignedPtr bbuf;
+    thread_local size_t bcap = 0;
+    const size_t need = static_cast<size_t>(std::max<int64_t>(1, panels * K * width));
+    if (need > bcap) {
+        bbuf = aligned_alloc_floats(need);
+        bcap = need;
+    }
+    if (K > 0) pack_panels(bbuf.get(), B, K, N, ldb, trans_b, width, 0, panels);
+    Problem p{M, A, lda, BView{bbuf.get(), K, N, width, isa}, C, ldc, alpha, beta, GemmEpilogue{}};
+    if (alpha == 0.f && K > 0) p.B.K = 0;   // C = beta * C, without 0 * inf surprises
+    run_problem(p, threads);
+}
+
+}  // namespace
+
+// Tuning hook for measurements (not part of the public header).
+namespace gemm_detail {
+void set_gemm_blocking(int64_t kc, int64_t mc, int64_t nc) {
+    if (kc > 0) g_blocking.kc = kc;
+    if (mc > 0) g_blocking.mc = mc;
+    if (nc > 0) g_blocking.nc = nc;
+}
+}  // namespace gemm_detail
+
+void gemm_packed(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,
+                 const GemmEpilogue& ep) {
+    packed_impl(M, A, lda, B, C, ldc, ep, true);
+}
+
+void gemm_packed_serial(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,
+                        const GemmEpilogue& ep) {
+    packed_impl(M, A, lda, B, C, ldc, ep, false);
+}
+
+void gemm(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const float* B, int64_t ldb,
+          bool trans_b, float* C, int64_t ldc, float alpha, float beta) {
+    general_impl(M, N, K, A, lda, B, ldb, trans_b, C, ldc, alpha, beta, true);
+}
+
+void gemm_serial(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const float* B, int64_t ldb,
+                 bool trans_b, float* C, int64_t ldc, float alpha, float beta) {
+    general_impl(M, N, K, A, lda, B, ldb, trans_b, C, ldc, alpha, beta, false);
+}
+
+void gemm_reference(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const float* B, int64_t ldb,
+                    bool trans_b, float* C, int64_t ldc, float alpha, float beta) {
+    for (int64_t m = 0; m < M; ++m) {
+        for (int64_t n = 0; n < N; ++n) {
+            double s = 0.0;
+            for (int64_t k = 0; k < K; ++k) {
+                const double b = trans_b ? B[n * ldb + k] : B[k * ldb + n];
+                s += static_cast<double>(A[m * lda + k]) * b;
+            }
+            double v = static_cast<double>(alpha) * s;
+            if (beta != 0.f) v += static_cast<double>(beta) * C[m * ldc + n];
+            C[m * ldc + n] = static_cast<float>(v);
+        }
+    }
+}
+
+}  // namespace exot

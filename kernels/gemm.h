@@ -1,0 +1,85 @@
+// Single-precision GEMM: weights packed once into panels for the active ISA's microkernel,
+// activations multiplied against them with a fused epilogue (bias, residual, relu).
+//
+// Loop structure (BLIS style): the output is cut into (M-block x N-block) tasks handed to the
+// global pool; inside a task K is cut into blocks of about 256 so one B micro-panel (kc x 32)
+// stays in L1 while the MR-row slivers of A stream from L2; the register tile is 14x32 on
+// AVX-512, 6x16 on AVX2 and 4x16 in the portable kernel.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "engine/cpu_features.h"
+#include "engine/tensor.h"
+
+namespace exot {
+
+// Applied to the product in this order: + bias[n], + residual[m*ldr + n], relu.
+struct GemmEpilogue {
+    const float* bias = nullptr;      // [N] or null
+    const float* residual = nullptr;  // [M, ldr] or null; may be C itself (same pointer, ldr == ldc)
+    int64_t ldr = 0;
+    bool relu = false;
+};
+
+// The B operand (K x N) packed into column panels of panel_width() floats: panel j holds
+// B[k][j*w .. j*w + w) for k = 0..K-1 contiguously, zero-padded past N. The width follows the
+// microkernel of the ISA active at pack time (32 for AVX-512, 16 otherwise); any kernel of a
+// lower ISA can consume a wider panel, so the matrix stays usable if the ISA limit drops.
+class PackedMatrix {
+public:
+    PackedMatrix() = default;
+    PackedMatrix(int64_t k, int64_t n, Isa isa);   // storage allocated, contents zero
+    PackedMatrix(PackedMatrix&&) noexcept = default;
+    PackedMatrix& operator=(PackedMatrix&&) noexcept = default;
+    PackedMatrix(const PackedMatrix&) = delete;
+    PackedMatrix& operator=(const PackedMatrix&) = delete;
+
+    int64_t n() const { return n_; }
+    int64_t k() const { return k_; }
+    Isa isa() const { return isa_; }
+    bool empty() const { return n_ == 0 || k_ == 0; }
+    int panel_width() const { return width_; }
+    int64_t num_panels() const { return (n_ + width_ - 1) / width_; }
+    const float* panel(int64_t j) const { return data_.get() + j * k_ * width_; }
+    float* panel(int64_t j) { return data_.get() + j * k_ * width_; }
+
+    static int panel_width_for(Isa isa) { return isa == Isa::Avx512 ? 32 : 16; }
+
+private:
+    AlignedPtr data_;
+    int64_t n_ = 0, k_ = 0;
+    Isa isa_ = Isa::Scalar;
+    int width_ = 16;
+};
+
+// w is [N, K] row-major with row stride ldw (PyTorch Linear weight [out, in], or a conv weight
+// reshaped to [out, kh*kw*in]); the packed matrix represents B = w^T (K x N).
+PackedMatrix pack_weights(const float* w, int64_t N, int64_t K, int64_t ldw);
+// Same, but the argument is B itself, [K, N] row-major with row stride ldb.
+PackedMatrix pack_weights_kn(const float* b, int64_t K, int64_t N, int64_t ldb);
+
+// C[M,N] (row stride ldc) = A[M,K] (row stride lda) * B, then the epilogue.
+// Threads over global_pool(): the output is split into tiles (over N when M is small).
+void gemm_packed(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,
+                 const GemmEpilogue& ep = {});
+
+// General GEMM on unpacked operands: C = alpha * A * op(B) + beta * C, where op(B) = B stored
+// [K, N] (row stride ldb), or B^T when trans_b (B stored [N, K], row stride ldb). B is packed
+// on the fly. With beta == 0, C is not read (it may hold garbage or NaN).
+void gemm(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const float* B, int64_t ldb,
+          bool trans_b, float* C, int64_t ldc, float alpha = 1.f, float beta = 0.f);
+
+// The same two operations on the calling thread only, for callers that already run inside a
+// global_pool() task (the pool is not reentrant).
+void gemm_packed_serial(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C,
+                        int64_t ldc, const GemmEpilogue& ep = {});
+void gemm_serial(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const float* B,
+                 int64_t ldb, bool trans_b, float* C, int64_t ldc, float alpha = 1.f, float beta = 0.f);
+
+// Plain triple loop with double accumulation: the test reference.
+void gemm_reference(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const float* B,
+                    int64_t ldb, bool trans_b, float* C, int64_t ldc, float alpha = 1.f, float beta = 0.f);
+
+}  // namespace exot

@@ -1,0 +1,98 @@
+#include "kernels/im2col.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "engine/thread_pool.h"
+
+namespace exot {
+namespace {
+
+// Rows per parallel chunk so a chunk moves at least ~16K floats (below that the hand-off to
+// the other thread costs more than the copy).
+int64_t min_rows(int64_t floats_per_row) {
+    return std::max<int64_t>(1, 16384 / std::max<int64_t>(1, floats_per_row));
+}
+
+}  // namespace
+
+void im2col_nhwc(const Im2colGeometry& g, const float* in, float* cols) {
+    const int64_t K = g.cols();
+    const int64_t seg = static_cast<int64_t>(g.kw) * g.cin;   // one kernel row
+    parallel_range(g.Ho, min_rows(static_cast<int64_t>(g.Wo) * K), [&](int64_t oy0, int64_t oy1) {
+        for (int64_t oy = oy0; oy < oy1; ++oy) {
+            for (int ox = 0; ox < g.Wo; ++ox) {
+                float* row = cols + (oy * g.Wo + ox) * K;
+                const int ix0 = ox * g.stride - g.pad;
+                // Kernel columns kx in [kx_lo, kx_hi) land inside the image.
+                const int kx_lo = std::max(0, -ix0);
+                const int kx_hi = std::min(g.kw, g.W - ix0);
+                for (int ky = 0; ky < g.kh; ++ky) {
+                    float* d = row + ky * seg;
+                    const int iy = static_cast<int>(oy) * g.stride - g.pad + ky;
+                    if (iy < 0 || iy >= g.H || kx_lo >= kx_hi) {
+                        std::memset(d, 0, static_cast<size_t>(seg) * sizeof(float));
+                        continue;
+                    }
+                    if (kx_lo > 0) std::memset(d, 0, static_cast<size_t>(kx_lo) * g.cin * sizeof(float));
+                    std::memcpy(d + static_cast<int64_t>(kx_lo) * g.cin,
+                                in + (static_cast<int64_t>(iy) * g.W + ix0 + kx_lo) * g.cin,
+                                static_cast<size_t>(kx_hi - kx_lo) * g.cin * sizeof(float));
+                    if (kx_hi < g.kw)
+                        std::memset(d + static_cast<int64_t>(kx_hi) * g.cin, 0,
+                                    static_cast<size_t>(g.kw - kx_hi) * g.cin * sizeof(float));
+                }
+            }
+        }
+    });
+}
+
+void col2im_nhwc(const Im2colGeometry& g, const float* cols, float* dx) {
+    const int64_t K = g.cols();
+    const int cin = g.cin;
+    parallel_range(g.H, min_rows(static_cast<int64_t>(g.W) * cin * g.kh * g.kw / std::max(1, g.stride * g.stride)),
+                   [&](int64_t iy0, int64_t iy1) {
+        for (int64_t iy = iy0; iy < iy1; ++iy) {
+            float* drow = dx + iy * g.W * cin;
+            std::memset(drow, 0, static_cast<size_t>(g.W) * cin * sizeof(float));
+            for (int ky = 0; ky < g.kh; ++ky) {
+                // Output rows oy with oy*stride - pad + ky == iy.
+                const int t = static_cast<int>(iy) + g.pad - ky;
+                if (t < 0 || t % g.stride != 0) continue;
+                const int oy = t / g.stride;
+                if (oy >= g.Ho) continue;
+                for (int ox = 0; ox < g.Wo; ++ox) {
+                    const float* crow = cols + (static_cast<int64_t>(oy) * g.Wo + ox) * K + ky * g.kw * cin;
+                    const int ix0 = ox * g.stride - g.pad;
+                    const int kx_lo = std::max(0, -ix0);
+                    const int kx_hi = std::min(g.kw, g.W - ix0);
+                    for (int kx = kx_lo; kx < kx_hi; ++kx) {
+                        float* d = drow + static_cast<int64_t>(ix0 + kx) * cin;
+                        const float* s = crow + kx * cin;
+                        for (int c = 0; c < cin; ++c) d[c] += s[c];
+                    }
+                }
+            }
+        }
+    });
+}
+
+void gather_strided_pixels(const Im2colGeometry& g, const float* in, float* dst) {
+    const int cin = g.cin;
+    parallel_range(g.Ho, min_rows(static_cast<int64_t>(g.Wo) * cin), [&](int64_t oy0, int64_t oy1) {
+        for (int64_t oy = oy0; oy < oy1; ++oy) {
+            const int64_t iy = oy * g.stride - g.pad;
+            for (int ox = 0; ox < g.Wo; ++ox) {
+                float* d = dst + (oy * g.Wo + ox) * cin;
+                const int64_t ix = static_cast<int64_t>(ox) * g.stride - g.pad;
+                if (iy < 0 || iy >= g.H || ix < 0 || ix >= g.W) {
+                    std::memset(d, 0, static_cast<size_t>(cin) * sizeof(float));
+                } else {
+                    std::memcpy(d, in + (iy * g.W + ix) * cin, static_cast<size_t>(cin) * sizeof(float));
+                }
+            }
+        }
+    });
+}
+
+}  // namespace exot

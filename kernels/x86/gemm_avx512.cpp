@@ -1,0 +1,123 @@
+// AVX-512 GEMM microkernel: a 14 x 32 register tile (28 zmm accumulators, 2 for the B row,
+// 1 for the broadcast A value). Per k step: 2 aligned B loads, 14 broadcasts, 28 FMAs.
+// GCC 12 reports its own _mm512_undefined_ps() inside the intrinsics as uninitialised.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
+
+#include <immintrin.h>
+
+#include "kernels/x86/gemm_x86.h"
+
+namespace exot {
+namespace gemm_detail {
+namespace {
+
+constexpr int kMr = 14;
+constexpr int kPanel = 32;
+
+// acc holds the tile as [R][32]; columns past t.nr are masked off.
+template <int R>
+inline void epilogue(const float* acc, const GemmTile& t) {
+    const __mmask16 m0 = t.nr >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << t.nr) - 1u);
+    const __mmask16 m1 = t.nr >= 32 ? __mmask16(0xFFFF)
+                                    : (t.nr <= 16 ? __mmask16(0) : __mmask16((1u << (t.nr - 16)) - 1u));
+    const __m512 alpha = _mm512_set1_ps(t.alpha);
+    const __m512 beta = _mm512_set1_ps(t.beta);
+    const __m512 zero = _mm512_setzero_ps();
+    __m512 bias0 = zero, bias1 = zero;
+    if (t.bias) {
+        bias0 = _mm512_maskz_loadu_ps(m0, t.bias);
+        bias1 = _mm512_maskz_loadu_ps(m1, t.bias + 16);
+    }
+    for (int r = 0; r < R; ++r) {
+        float* c = t.c + r * t.ldc;
+        __m512 v0 = _mm512_load_ps(acc + r * 32);
+        __m512 v1 = _mm512_load_ps(acc + r * 32 + 16);
+        if (t.alpha != 1.f) {
+            v0 = _mm512_mul_ps(alpha, v0);
+            v1 = _mm512_mul_ps(alpha, v1);
+        }
+        if (t.load_c) {
+            v0 = _mm512_fmadd_ps(beta, _mm512_maskz_loadu_ps(m0, c), v0);
+            v1 = _mm512_fmadd_ps(beta, _mm512_maskz_loadu_ps(m1, c + 16), v1);
+        }
+        if (t.bias) {
+            v0 = _mm512_add_ps(v0, bias0);
+            v1 = _mm512_add_ps(v1, bias1);
+        }
+        if (t.residual) {
+            const float* res = t.residual + r * t.ldr;
+            v0 = _mm512_add_ps(v0, _mm512_maskz_loadu_ps(m0, res));
+            v1 = _mm512_add_ps(v1, _mm512_maskz_loadu_ps(m1, res + 16));
+        }
+        if (t.relu) {
+            v0 = _mm512_max_ps(v0, zero);
+            v1 = _mm512_max_ps(v1, zero);
+        }
+        _mm512_mask_storeu_ps(c, m0, v0);
+        _mm512_mask_storeu_ps(c + 16, m1, v1);
+    }
+}
+
+// Accumulators to memory once per tile (fully unrolled, so they stay in registers before).
+template <int R>
+inline void finish(__m512 (&c0)[R], __m512 (&c1)[R], const GemmTile& t) {
+    alignas(64) float acc[R * 32];
+#pragma GCC unroll 14
+    for (int r = 0; r < R; ++r) {
+        _mm512_store_ps(acc + r * 32, c0[r]);
+        _mm512_store_ps(acc + r * 32 + 16, c1[r]);
+    }
+    epilogue<R>(acc, t);
+}
+
+// A read in place: a[r * lda + k] (broadcasts straight from the rows of A).
+template <int R>
+void tile(const GemmTile& t) {
+    __m512 c0[R], c1[R];
+#pragma GCC unroll 14
+    for (int r = 0; r < R; ++r) c0[r] = c1[r] = _mm512_setzero_ps();
+    const float* a = t.a;
+    const int64_t lda = t.lda;
+    const float* b = t.b;
+    for (int64_t k = 0; k < t.kc; ++k) {
+        const __m512 b0 = _mm512_load_ps(b);
+        const __m512 b1 = _mm512_load_ps(b + 16);
+#pragma GCC unroll 14
+        for (int r = 0; r < R; ++r) {
+            const __m512 av = _mm512_set1_ps(a[r * lda]);
+            c0[r] = _mm512_fmadd_ps(av, b0, c0[r]);
+            c1[r] = _mm512_fmadd_ps(av, b1, c1[r]);
+        }
+        a += 1;
+        b += kPanel;
+    }
+    finish<R>(c0, c1, t);
+}
+
+void run_tile(const GemmTile& t) {
+    switch (t.mr) {
+        case 1: tile<1>(t); break;
+        case 2: tile<2>(t); break;
+        case 3: tile<3>(t); break;
+        case 4: tile<4>(t); break;
+        case 5: tile<5>(t); break;
+        case 6: tile<6>(t); break;
+        case 7: tile<7>(t); break;
+        case 8: tile<8>(t); break;
+        case 9: tile<9>(t); break;
+        case 10: tile<10>(t); break;
+        case 11: tile<11>(t); break;
+        case 12: tile<12>(t); break;
+        case 13: tile<13>(t); break;
+        case 14: tile<14>(t); break;
+        default: break;
+    }
+}
+
+}  // namespace
+
+GemmKernel gemm_kernel_avx512() { return GemmKernel{kMr, kPanel, &run_tile}; }
+
+}  // namespace gemm_detail
+}  // namespace exot

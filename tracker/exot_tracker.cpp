@@ -1,0 +1,138 @@
+#include "tracker/exot_tracker.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include "tracker/position_encoding.h"
+#include "tracker/preprocess.h"
+
+namespace exot {
+namespace {
+
+enum UpdateRule { kUpdateByConfidence = 0, kUpdateForced = 1, kUpdateNever = 2 };
+
+Normalization normalization(const ExotConfig& c) {
+    Normalization n;
+    for (int i = 0; i < 3; ++i) {
+        n.mean[i] = c.norm_mean[static_cast<size_t>(i)];
+        n.std[i] = c.norm_std[static_cast<size_t>(i)];
+    }
+    return n;
+}
+
+void check_box(const Box& b) {
+    if (!std::isfinite(b.x) || !std::isfinite(b.y) || !std::isfinite(b.w) || !std::isfinite(b.h))
+        throw std::invalid_argument("box has a non-finite coordinate");
+    if (!(b.w > 0) || !(b.h > 0)) throw std::invalid_argument("box has zero or negative size");
+}
+
+float ood_score(OdinVersion v, const float* h, const float* f, float g, int classes, int* argmax) {
+    const float* s = v == OdinVersion::H ? h : f;
+    int best = 0;
+    for (int i = 1; i < classes; ++i)
+        if (s[i] > s[best]) best = i;
+    *argmax = best;
+    return v == OdinVersion::G ? g : s[best];
+}
+
+}  // namespace
+
+ExotTracker::ExotTracker(std::shared_ptr<const ExotWeights> weights, const TrackerOptions& opt)
+    : net_(std::move(weights), opt.keep_intermediates), opt_(opt) {
+    const ExotConfig& c = net_.config();
+    epsilon_ = opt.epsilon >= 0 ? opt.epsilon : c.odin_epsilon;
+    exit_ = ExitDecision(opt.exit_window >= 1 ? opt.exit_window : c.exit_window,
+                         std::isnan(opt.exit_threshold) ? c.exit_threshold : opt.exit_threshold);
+    if (c.hidden_dim != kPosChannels)
+        throw std::invalid_argument("the sine position encoding needs hidden_dim " + std::to_string(kPosChannels));
+}
+
+void ExotTracker::set_template(const Image& frame, const Box& box, int slot) {
+    const ExotConfig& c = net_.config();
+    sample_target(frame, box, c.template_factor, c.template_size, crop_);
+    normalize_rgb(crop_.rgb.data(), crop_.rgb.size() / 3, normalization(c), net_.template_input());
+    const int tf = c.template_feat(), tt = net_.template_tokens();
+    feat_mask_ = feature_mask(crop_.mask.data(), c.template_size, c.template_size, tf, tf);
+    std::memcpy(net_.sequence_mask() + slot * tt, feat_mask_.data(), size_t(tt));
+    sine_position_encoding(feat_mask_.data(), tf, tf, net_.sequence_pos() + size_t(slot) * tt * c.hidden_dim);
+    net_.run_template(slot);
+}
+
+FrameResult ExotTracker::initialize(const Image& frame, const Box& box) {
+    if (frame.empty()) throw std::invalid_argument("initial frame is empty");
+    check_box(box);
+    if (box.x >= frame.width || box.y >= frame.height || box.x + box.w <= 0 || box.y + box.h <= 0)
+        throw std::invalid_argument("initial box lies outside the " + std::to_string(frame.width) + "x" +
+                                    std::to_string(frame.height) + " frame");
+    const auto t0 = std::chrono::steady_clock::now();
+    set_template(frame, box, 0);
+    // Both template slots start as the initial template.
+    set_template(frame, box, 1);
+    state_ = box;
+    frame_id_ = 0;
+    exit_.reset();
+    initialized_ = true;
+    FrameResult r;
+    r.box = box;
+    r.crop_state = box;
+    r.conf = 1;
+    r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+}
+
+FrameResult ExotTracker::track(const Image& frame) { return step(frame, state_, kUpdateByConfidence); }
+
+FrameResult ExotTracker::track_from(const Image& frame, const Box& state, bool update_template) {
+    return step(frame, state, update_template ? kUpdateForced : kUpdateNever);
+}
+
+FrameResult ExotTracker::step(const Image& frame, const Box& state, int rule) {
+    if (!initialized_) throw std::logic_error("track() before initialize()");
+    if (frame.empty()) throw std::invalid_argument("frame is empty");
+    check_box(state);
+    const auto t0 = std::chrono::steady_clock::now();
+    const ExotConfig& c = net_.config();
+    sample_target(frame, state, c.search_factor, c.search_size, crop_);
+    const int sf = c.search_feat(), tt = net_.template_tokens();
+    normalize_rgb(crop_.rgb.data(), crop_.rgb.size() / 3, normalization(c), net_.search_input());
+    feat_mask_ = feature_mask(crop_.mask.data(), c.search_size, c.search_size, sf, sf);
+    std::memcpy(net_.sequence_mask() + 2 * tt, feat_mask_.data(), size_t(sf) * sf);
+    sine_position_encoding(feat_mask_.data(), sf, sf, net_.sequence_pos() + size_t(2 * tt) * c.hidden_dim);
+    net_.run_search();
+
+    FrameResult r;
+    r.frame = ++frame_id_;
+    r.crop_state = state;
+    r.resize_factor = crop_.resize_factor;
+    std::copy(net_.pred_box(), net_.pred_box() + 4, r.pred);
+    r.conf_logit = net_.conf_logit();
+    r.conf = 1.0f / (1.0f + std::exp(-r.conf_logit));
+    const Box mapped = map_box_back(r.pred, state, crop_.resize_factor, c.search_size);
+    r.box = clip_box(mapped, frame.height, frame.width, 10.0);
+    if (OodHead* ood = net_.ood_head()) {
+        const OodHeadWeights& w = ood->weights();
+        int am = 0;
+        r.f_max = ood_score(OdinVersion::Ori, ood->h(), ood->f(), ood->g(), w.classes, &r.f_argmax);
+        r.h_max = ood_score(OdinVersion::H, ood->h(), ood->f(), ood->g(), w.classes, &am);
+        r.g = ood->g();
+        r.score = ood_score(c.odin_version, ood->h(), ood->f(), ood->g(), w.classes, &am);
+        r.score_perturbed = r.score;
+        r.f_pert_argmax = r.f_argmax;
+        r.score_avg = static_cast<float>(exit_.add(r.score_perturbed));
+        r.exit = exit_.exit();
+    }
+    state_ = r.box;
+    const bool update = rule == kUpdateForced ||
+                        (rule == kUpdateByConfidence && r.frame % c.update_interval == 0 && r.conf > c.update_threshold);
+    if (update) {
+        set_template(frame, r.box, 1);
+        r.template_updated = true;
+    }
+    r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+}
+
+}  // namespace exot

@@ -1,0 +1,79 @@
+// The EXOT tracking loop: initialise on a frame and box; then per frame crop the search
+// region around the previous box, run the network, map the box back into the image, score
+// the target's presence, and every `update_interval` frames refresh the dynamic template
+// when the confidence is high enough. Crop, rounding and box rules follow upstream exactly.
+#pragma once
+
+#include <cmath>
+#include <memory>
+
+#include "tracker/box.h"
+#include "tracker/crop.h"
+#include "tracker/exit_decision.h"
+#include "tracker/exot_network.h"
+#include "tracker/image.h"
+
+namespace exot {
+
+struct TrackerOptions {
+    double epsilon = -1;        // ODIN step; < 0: the weights file's default
+    int exit_window = -1;       // moving-average frames; < 1: the file's default
+    double exit_threshold = NAN;  // NaN: the file's default
+    bool odin = true;           // run the perturbation (otherwise score_perturbed = score)
+    bool keep_intermediates = false;
+};
+
+struct FrameResult {
+    int frame = 0;            // 0 = the initialisation frame
+    Box box;                  // output box in image pixels (after clip_box)
+    Box crop_state;           // the box the search crop was taken around
+    double resize_factor = 0;
+    float pred[4] = {0, 0, 0, 0};   // raw normalised (cx, cy, w, h) in the crop
+    float conf_logit = 0;
+    float conf = 0;           // sigmoid(conf_logit): the template-update score
+    float score = 0;          // S(x) on the unperturbed feature (max f for version ori)
+    float score_perturbed = 0;  // S(x_hat) after the ODIN step
+    float score_avg = 0;      // moving average of score_perturbed
+    bool exit = false;        // the tracker says the target is absent
+    int f_argmax = -1, f_pert_argmax = -1;
+    float f_max = 0, h_max = 0, g = 0;
+    bool template_updated = false;
+    double ms = 0;            // wall time of the frame
+};
+
+class ExotTracker {
+public:
+    ExotTracker(std::shared_ptr<const ExotWeights> weights, const TrackerOptions& opt = {});
+
+    // Throws std::invalid_argument for an empty frame or an unusable box (the state is then unchanged).
+    FrameResult initialize(const Image& frame, const Box& box);
+    FrameResult track(const Image& frame);
+    // Replay: crop around `state` instead of the tracker's own previous box, and replace the
+    // dynamic template only when `update_template` says so (the reference's decision).
+    FrameResult track_from(const Image& frame, const Box& state, bool update_template);
+
+    bool initialized() const { return initialized_; }
+    int frame_id() const { return frame_id_; }
+    const Box& state() const { return state_; }
+    bool exit_aware() const { return net_.ood_head() != nullptr; }
+    double epsilon() const { return epsilon_; }
+    ExotNetwork& network() { return net_; }
+    const ExitDecision& exit_decision() const { return exit_; }
+
+private:
+    FrameResult step(const Image& frame, const Box& state, int update_rule);
+    void set_template(const Image& frame, const Box& box, int slot);
+
+    ExotNetwork net_;
+    TrackerOptions opt_;
+    double epsilon_ = 0;
+    ExitDecision exit_;
+    Crop crop_;
+    std::vector<uint8_t> feat_mask_;
+    std::vector<float> pos_;
+    Box state_;
+    int frame_id_ = 0;
+    bool initialized_ = false;
+};
+
+}  // namespace exot

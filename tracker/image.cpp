@@ -1,0 +1,128 @@
+#include "tracker/image.h"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+#include <system_error>
+
+// The one place stb_image is compiled. Only the formats a frame source can deliver.
+#define STB_IMAGE_IMPLEMENTATION
+#define STBI_ONLY_PNG
+#define STBI_ONLY_JPEG
+#define STBI_ONLY_BMP
+#define STBI_FAILURE_USERMSG
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wsign-compare"
+#pragma GCC diagnostic ignored "-Wunused-function"
+#pragma GCC diagnostic ignored "-Wimplicit-fallthrough"
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+#pragma GCC diagnostic ignored "-Wunused-but-set-variable"
+#endif
+#include <stb_image.h>
+#if defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif
+
+namespace exot {
+
+namespace {
+
+struct StbFree {
+    void operator()(stbi_uc* p) const { stbi_image_free(p); }
+};
+
+Image image_from_stb(stbi_uc* pixels, int w, int h, const std::string& what) {
+    std::unique_ptr<stbi_uc, StbFree> owner(pixels);
+    if (!pixels) {
+        const char* reason = stbi_failure_reason();
+        throw std::runtime_error(what + ": cannot decode image (" + (reason ? reason : "unknown error") + ")");
+    }
+    if (w <= 0 || h <= 0) throw std::runtime_error(what + ": image has zero size");
+    Image im;
+    im.width = w;
+    im.height = h;
+    im.rgb.assign(pixels, pixels + static_cast<size_t>(w) * static_cast<size_t>(h) * 3);
+    return im;
+}
+
+}  // namespace
+
+Image load_image(const std::string& path) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::file_status st = fs::status(path, ec);
+    if (ec || !fs::exists(st)) throw std::runtime_error(path + ": file not found");
+    if (!fs::is_regular_file(st)) throw std::runtime_error(path + ": not a regular file");
+    const auto size = fs::file_size(path, ec);
+    if (ec) throw std::runtime_error(path + ": cannot read file size (" + ec.message() + ")");
+    if (size == 0) throw std::runtime_error(path + ": file is empty");
+
+    FILE* f = std::fopen(path.c_str(), "rb");
+    if (!f) throw std::runtime_error(path + ": cannot open file (" + std::strerror(errno) + ")");
+    int w = 0, h = 0, n = 0;
+    stbi_uc* pixels = stbi_load_from_file(f, &w, &h, &n, 3);
+    std::fclose(f);
+    return image_from_stb(pixels, w, h, path);
+}
+
+Image decode_image(const uint8_t* data, size_t size, const std::string& what) {
+    if (!data || size == 0) throw std::runtime_error(what + ": empty buffer");
+    if (size > static_cast<size_t>(std::numeric_limits<int>::max()))
+        throw std::runtime_error(what + ": encoded image too large");
+    int w = 0, h = 0, n = 0;
+    stbi_uc* pixels = stbi_load_from_memory(data, static_cast<int>(size), &w, &h, &n, 3);
+    return image_from_stb(pixels, w, h, what);
+}
+
+int bytes_per_pixel(PixelFormat fmt) {
+    switch (fmt) {
+        case PixelFormat::RGB8:
+        case PixelFormat::BGR8: return 3;
+        case PixelFormat::RGBA8:
+        case PixelFormat::BGRA8: return 4;
+        case PixelFormat::GRAY8: return 1;
+    }
+    throw std::invalid_argument("image_from_pixels: unknown pixel format");
+}
+
+Image image_from_pixels(const uint8_t* pixels, int width, int height, size_t stride_bytes,
+                        PixelFormat fmt) {
+    if (!pixels) throw std::invalid_argument("image_from_pixels: null pixel pointer");
+    if (width <= 0 || height <= 0)
+        throw std::invalid_argument("image_from_pixels: width and height must be positive (got " +
+                                    std::to_string(width) + "x" + std::to_string(height) + ")");
+    const int bpp = bytes_per_pixel(fmt);
+    const size_t row_bytes = static_cast<size_t>(width) * static_cast<size_t>(bpp);
+    if (stride_bytes < row_bytes)
+        throw std::invalid_argument("image_from_pixels: stride " + std::to_string(stride_bytes) +
+                                    " is shorter than a row of " + std::to_string(row_bytes) + " bytes");
+    Image im;
+    im.width = width;
+    im.height = height;
+    im.rgb.resize(static_cast<size_t>(width) * static_cast<size_t>(height) * 3);
+    // Channel positions of R, G, B inside one source pixel.
+    int r = 0, g = 1, b = 2;
+    if (fmt == PixelFormat::BGR8 || fmt == PixelFormat::BGRA8) { r = 2; b = 0; }
+    if (fmt == PixelFormat::GRAY8) { r = g = b = 0; }
+    for (int y = 0; y < height; ++y) {
+        const uint8_t* s = pixels + static_cast<size_t>(y) * stride_bytes;
+        uint8_t* d = im.rgb.data() + static_cast<size_t>(y) * 3 * width;
+        if (fmt == PixelFormat::RGB8) {
+            std::memcpy(d, s, row_bytes);
+            continue;
+        }
+        for (int x = 0; x < width; ++x, s += bpp, d += 3) {
+            d[0] = s[r];
+            d[1] = s[g];
+            d[2] = s[b];
+        }
+    }
+    return im;
+}
+
+}  // namespace exot
