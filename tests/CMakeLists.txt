@@ -52,9 +52,11 @@ foreach(src ${FIXTURE_TESTS})
     ENVIRONMENT "EXOT_BIN=$<TARGET_FILE:exot>")
 endforeach()
 
-# test_resize compares the OpenCV-free resize and crop with OpenCV itself (Debian: libopencv-dev).
-find_package(OpenCV QUIET COMPONENTS core imgproc)
-if(OpenCV_FOUND AND TARGET test_resize)
-  target_link_libraries(test_resize PRIVATE ${OpenCV_LIBS})
-  target_compile_definitions(test_resize PRIVATE EXOT_HAVE_OPENCV=1)
-endif()
+# test_resize compares the OpenCV-free resize and crop with OpenCV itself (Debian:
+# libopencv-core-dev, libopencv-imgproc-dev; tools/setup_debian.sh installs them).
+find_path(OPENCV_INCLUDE opencv2/imgproc.hpp PATHS /usr/include/opencv4 REQUIRED)
+find_library(OPENCV_CORE_LIB opencv_core REQUIRED)
+find_library(OPENCV_IMGPROC_LIB opencv_imgproc REQUIRED)
+target_include_directories(test_resize PRIVATE ${OPENCV_INCLUDE})
+target_link_libraries(test_resize PRIVATE ${OPENCV_IMGPROC_LIB} ${OPENCV_CORE_LIB})
+target_compile_definitions(test_resize PRIVATE EXOT_HAVE_OPENCV=1)

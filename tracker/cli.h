@@ -4,5 +4,6 @@
 namespace exot {
 
 int cmd_info(int argc, char** argv);
+int cmd_track(int argc, char** argv);
 
 }  // namespace exot

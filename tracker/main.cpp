@@ -13,7 +13,9 @@ namespace {
 const char* kUsage =
     "usage: exot COMMAND [options]\n"
     "  info WEIGHTS.exot        describe and verify a weights file\n"
-    "  info --cpu               the CPU features the kernels dispatch on\n";
+    "  info --cpu               the CPU features the kernels dispatch on\n"
+    "  track --weights W --frames DIR --init x,y,w,h --out results.tsv   follow a target\n"
+    "run 'exot COMMAND --help' for a command's options\n";
 
 }  // namespace
 
@@ -25,6 +27,7 @@ int main(int argc, char** argv) {
     const std::string cmd = argv[1];
     try {
         if (cmd == "info") return exot::cmd_info(argc - 2, argv + 2);
+        if (cmd == "track") return exot::cmd_track(argc - 2, argv + 2);
         std::fprintf(stderr, "exot: unknown command '%s'\n%s", cmd.c_str(), kUsage);
         return 2;
     } catch (const exot::UsageError& e) {

@@ -1,0 +1,24 @@
+// Pieces shared by the exot subcommands: options every tracking command takes, and frame and
+// box input with the error messages a user needs.
+#pragma once
+
+#include <string>
+
+#include "tracker/box.h"
+#include "tracker/cli_args.h"
+#include "tracker/exot_tracker.h"
+#include "tracker/image.h"
+
+namespace exot {
+
+// --epsilon, --exit-window, --exit-threshold, --no-odin
+TrackerOptions tracker_options(const CliArgs& a);
+int default_threads();
+// "x,y,w,h" -> Box; UsageError for anything but 4 finite numbers with w, h > 0.
+Box parse_box(const std::string& s, const std::string& what);
+// DIR/init.txt (one "x,y,w,h" line), else a UsageError asking for --init.
+Box read_init_file(const std::string& dir);
+// load_image with a message naming the frame.
+Image load_frame(const std::string& path);
+
+}  // namespace exot
