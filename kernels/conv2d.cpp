@@ -31,6 +31,25 @@ Im2colGeometry geometry(const Conv2dShape& s, int H, int W) {
 
 bool is_pointwise(const Conv2dShape& s) { return s.kh == 1 && s.kw == 1 && s.pad == 0; }
 
+// How the GEMM gets its A rows (output pixels x kh*kw*cin).
+enum class ConvPath {
+    Direct,         // 1x1 stride 1: the input is A
+    Generated,      // rows generated per GEMM task (implicit GEMM), no scratch
+    Materialised,   // im2col / gather into scratch first, then the GEMM
+};
+
+// Generated rows live in a per-thread block of about 168 rows x K; up to K ~ 1280 that block
+// stays in L2 and saves the column matrix's round trip through memory (the stem's is 15 MB).
+// Larger K (few output pixels, e.g. 3x3 over 256+ channels) materialises: its column matrix
+// is small and a task's block would no longer fit.
+constexpr int64_t kGeneratedMaxK = 1280;
+
+ConvPath conv_path(const Conv2dShape& s) {
+    if (is_pointwise(s) && s.stride == 1) return ConvPath::Direct;
+    const int64_t K = static_cast<int64_t>(s.kh) * s.kw * s.cin;
+    return K <= kGeneratedMaxK ? ConvPath::Generated : ConvPath::Materialised;
+}
+
 }  // namespace
 
 std::vector<float> conv_weight_matrix(const Conv2dShape& s, const float* w_oihw, const float* scale) {
@@ -69,11 +88,8 @@ Conv2dLayer make_conv2d(const Conv2dShape& s, const float* w_oihw, const float* 
 
 size_t conv2d_scratch_floats(const Conv2dLayer& c, int H, int W) {
     const Im2colGeometry g = geometry(c.s, H, W);
-    if (is_pointwise(c.s)) {
-        if (c.s.stride == 1) return 0;
-        return static_cast<size_t>(g.Ho) * g.Wo * c.s.cin;
-    }
-    return static_cast<size_t>(g.Ho) * g.Wo * static_cast<size_t>(g.cols());
+    if (conv_path(c.s) != ConvPath::Materialised) return 0;
+    return static_cast<size_t>(g.Ho) * g.Wo * static_cast<size_t>(is_pointwise(c.s) ? c.s.cin : g.cols());
 }
 
 void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out, const float* residual,
@@ -82,23 +98,35 @@ void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out
     if (!in || !out) throw std::invalid_argument("conv2d_nhwc: null input or output");
     const Im2colGeometry g = geometry(c.s, H, W);
     const int64_t M = static_cast<int64_t>(g.Ho) * g.Wo;
+    const bool pointwise = is_pointwise(c.s);
     GemmEpilogue ep;
     ep.bias = c.bias.empty() ? nullptr : c.bias.data();
     ep.residual = residual;
     ep.ldr = c.s.cout;
     ep.relu = relu;
-    if (is_pointwise(c.s) && c.s.stride == 1) {
-        gemm_packed(M, in, c.s.cin, c.w, out, c.s.cout, ep);
-        return;
+    switch (conv_path(c.s)) {
+        case ConvPath::Direct:
+            gemm_packed(M, in, c.s.cin, c.w, out, c.s.cout, ep);
+            return;
+        case ConvPath::Generated: {
+            const GemmRowFill fill = [&](int64_t m0, int64_t rows, float* dst, int64_t ld) {
+                if (pointwise) gather_strided_rows(g, in, m0, rows, dst, ld);
+                else im2col_rows_nhwc(g, in, m0, rows, dst, ld);
+            };
+            gemm_packed_rows(M, fill, c.w, out, c.s.cout, ep);
+            return;
+        }
+        case ConvPath::Materialised:
+            if (!scratch) throw std::invalid_argument("conv2d_nhwc: this convolution needs scratch");
+            if (pointwise) {
+                gather_strided_pixels(g, in, scratch);
+                gemm_packed(M, scratch, c.s.cin, c.w, out, c.s.cout, ep);
+            } else {
+                im2col_nhwc(g, in, scratch);
+                gemm_packed(M, scratch, g.cols(), c.w, out, c.s.cout, ep);
+            }
+            return;
     }
-    if (!scratch) throw std::invalid_argument("conv2d_nhwc: this convolution needs scratch");
-    if (is_pointwise(c.s)) {
-        gather_strided_pixels(g, in, scratch);
-        gemm_packed(M, scratch, c.s.cin, c.w, out, c.s.cout, ep);
-        return;
-    }
-    im2col_nhwc(g, in, scratch);
-    gemm_packed(M, scratch, g.cols(), c.w, out, c.s.cout, ep);
 }
 
 void conv2d_reference_nhwc(const Conv2dShape& s, const float* w_oihw, const float* bias_or_null,

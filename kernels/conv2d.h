@@ -1,7 +1,9 @@
 // 2-D convolution over channel-last feature maps ([H, W, C], batch 1) as GEMM:
 // out[Ho*Wo, cout] = cols[Ho*Wo, kh*kw*cin] * W^T, where cols is the im2col matrix with its
 // columns ordered (ky, kx, ci) so each (pixel, ky) run of kw*cin values is one contiguous copy
-// of the input row. 1x1 stride-1 convolutions skip im2col (the input already is the matrix).
+// of the input row. 1x1 stride-1 convolutions skip im2col (the input already is the matrix);
+// when kh*kw*cin is moderate the rows of cols are generated inside the GEMM's tasks (implicit
+// GEMM) so the column matrix is never written out; otherwise it is built in scratch first.
 //
 // The input gradient (transposed convolution) is the reverse: cols = dY * W, then col2im
 // gathers the columns back onto the input pixels.
@@ -39,7 +41,8 @@ struct Conv2dLayer {
 Conv2dLayer make_conv2d(const Conv2dShape& s, const float* w_oihw, const float* bias_or_null,
                         const float* bn_scale_or_null, const float* bn_shift_or_null);
 
-// Scratch floats conv2d_nhwc needs for an H x W input (0 for 1x1 stride-1 without padding).
+// Scratch floats conv2d_nhwc needs for an H x W input (0 for 1x1 stride-1 without padding and
+// whenever the im2col rows are generated inside the GEMM).
 size_t conv2d_scratch_floats(const Conv2dLayer& c, int H, int W);
 
 // in [H, W, cin] -> out [Ho, Wo, cout], zero padding; residual [Ho*Wo, cout] or null is added

@@ -136,6 +136,7 @@ struct Blocking {
     int64_t kc = 256;
     int64_t mc = 168;
     int64_t nc = 512;
+    int64_t alias_bytes = 2048;   // row strides that are multiples of this are copied (0: never)
 };
 Blocking g_blocking;
 
@@ -148,8 +149,9 @@ struct BView {
 
 struct Problem {
     int64_t M;
-    const float* A;
+    const float* A;          // [M, lda], or null when rows come from fill
     int64_t lda;
+    const GemmRowFill* fill;
     BView B;
     float* C;
     int64_t ldc;
@@ -165,17 +167,19 @@ GemmKernel pick_kernel(const BView& b) {
 }
 
 // Rows of A whose stride is a multiple of 2 KiB fall into one or two L1 sets, and the 14 rows
-// of a tile then evict each other. Such blocks are copied first to a buffer with a padded stride.
-bool stride_aliases(int64_t lda) { return (lda * static_cast<int64_t>(sizeof(float))) % 2048 == 0; }
+// of a tile then evict each other. Such blocks are first copied to a buffer with a padded stride.
+bool stride_aliases(int64_t lda) {
+    return g_blocking.alias_bytes > 0 && (lda * static_cast<int64_t>(sizeof(float))) % g_blocking.alias_bytes == 0;
+}
 
-int64_t padded_stride(int64_t kc) {
-    int64_t ld = (kc + 15) / 16 * 16 + 16;
-    if (stride_aliases(ld)) ld += 16;
+int64_t padded_stride(int64_t cols) {
+    int64_t ld = (cols + 15) / 16 * 16 + 16;
+    if ((ld * static_cast<int64_t>(sizeof(float))) % 2048 == 0) ld += 16;
     return ld;
 }
 
-// This thread's buffer for such a copy, reused across calls.
-float* a_copy_buffer(size_t floats) {
+// This thread's staging buffer for A rows (copied or filled), reused across calls.
+float* a_stage_buffer(size_t floats) {
     thread_local AlignedPtr buf;
     thread_local size_t cap = 0;
     if (floats > cap) {
@@ -191,7 +195,7 @@ struct Grid {
     int64_t tasks() const { return bm * bn; }
 };
 
-Grid make_grid(int64_t M, int64_t N, int mr, int width, int threads) {
+Grid make_grid(int64_t M, int64_t N, int mr, int width, int threads, bool rows_filled) {
     Grid g;
     g.m_tiles = (M + mr - 1) / mr;
     g.n_panels = (N + width - 1) / width;
@@ -201,11 +205,15 @@ Grid make_grid(int64_t M, int64_t N, int mr, int width, int threads) {
     g.bn = (g.n_panels + nc_panels - 1) / nc_panels;
     if (threads > 1) {
         // Few tasks: make their count a multiple of the thread count so no thread idles at the
-        // end, splitting M first (the A block is then not shared) and N when M is exhausted.
+        // end. Split the side whose operand is larger (each task reads all of the other side's
+        // block): M when A is the bigger matrix (or its rows are generated, which is costly to
+        // repeat), N when the weights are.
         const int64_t few = 8 * threads;
+        const bool prefer_m = rows_filled || M >= N;
         while (g.tasks() % threads != 0 && g.tasks() < few) {
-            if (g.bm < g.m_tiles) ++g.bm;
-            else if (g.bn < g.n_panels) ++g.bn;
+            const bool can_m = g.bm < g.m_tiles, can_n = g.bn < g.n_panels;
+            if (can_m && (prefer_m || !can_n)) ++g.bm;
+            else if (can_n) ++g.bn;
             else break;
         }
     }
@@ -220,33 +228,51 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
     const int64_t t0 = g.m_tiles * ib / g.bm, t1 = g.m_tiles * (ib + 1) / g.bm;
     const int64_t j0 = g.n_panels * jb / g.bn, j1 = g.n_panels * (jb + 1) / g.bn;
     if (t0 >= t1 || j0 >= j1) return;
+    const int64_t m0 = t0 * mr, rows = std::min<int64_t>(p.M, t1 * mr) - m0;
 
     // K blocks of equal length (a short last block would pay the C reload for little work).
     const int64_t nkb = (K + g_blocking.kc - 1) / g_blocking.kc;
     const int64_t kc_max = (K + nkb - 1) / nkb;
 
-    const int64_t m0 = t0 * mr, rows = std::min<int64_t>(p.M, t1 * mr) - m0;
-    const bool copy_a = rows > 1 && stride_aliases(p.lda);
-    const int64_t ld_copy = padded_stride(kc_max);
-    float* a_copy = copy_a ? a_copy_buffer(static_cast<size_t>(rows * ld_copy)) : nullptr;
+    // Where row m, column k of A is read: a_base[(m - m0) * a_ld + k - a_k0]. Generated rows are
+    // filled once for all of K; aliasing strides are copied one K block at a time.
+    enum class Stage { None, Copy, Fill } stage = Stage::None;
+    if (p.fill) stage = Stage::Fill;
+    else if (rows > 1 && stride_aliases(p.lda)) stage = Stage::Copy;
+    const float* a_base = p.A + m0 * p.lda;
+    int64_t a_ld = p.lda;
+    float* buf = nullptr;
+    if (stage == Stage::Fill) {
+        a_ld = padded_stride(K);
+        buf = a_stage_buffer(static_cast<size_t>(rows * a_ld));
+        (*p.fill)(m0, rows, buf, a_ld);
+        a_base = buf;
+    } else if (stage == Stage::Copy) {
+        a_ld = padded_stride(kc_max);
+        buf = a_stage_buffer(static_cast<size_t>(rows * a_ld));
+        a_base = buf;
+    }
 
     GemmTile t;
     t.b_stride = width;
     t.ldc = p.ldc;
-    t.lda = copy_a ? ld_copy : p.lda;
+    t.lda = a_ld;
     t.alpha = p.alpha;
     t.ldr = p.ep.ldr;
     for (int64_t kb = 0; kb < nkb; ++kb) {
         const int64_t k0 = kb * kc_max;
         const int64_t kc = std::min<int64_t>(kc_max, K - k0);
         const bool first = kb == 0, last = kb == nkb - 1;
+        int64_t a_k = k0;
+        if (stage == Stage::Copy) {
+            for (int64_t r = 0; r < rows; ++r)
+                std::memcpy(buf + r * a_ld, p.A + (m0 + r) * p.lda + k0, static_cast<size_t>(kc) * sizeof(float));
+            a_k = 0;
+        }
         t.kc = kc;
         t.load_c = first ? p.beta != 0.f : true;
         t.beta = first ? p.beta : 1.f;
         t.relu = last && p.ep.relu;
-        if (copy_a)
-            for (int64_t r = 0; r < rows; ++r)
-                std::memcpy(a_copy + r * ld_copy, p.A + (m0 + r) * p.lda + k0, static_cast<size_t>(kc) * sizeof(float));
         for (int64_t j = j0; j < j1; ++j) {
             const int64_t n0 = j * width;
             t.b = p.B.data + j * K * width + k0 * width;
@@ -255,7 +281,7 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
             for (int64_t i = t0; i < t1; ++i) {
                 const int64_t mi = i * mr;
                 t.mr = static_cast<int>(std::min<int64_t>(mr, p.M - mi));
-                t.a = copy_a ? a_copy + (mi - m0) * ld_copy : p.A + mi * p.lda + k0;
+                t.a = a_base + (mi - m0) * a_ld + a_k;
                 t.c = p.C + mi * p.ldc + n0;
                 t.residual = first && p.ep.residual ? p.ep.residual + mi * p.ep.ldr + n0 : nullptr;
                 kern.run(t);
@@ -265,6 +291,7 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
 }
 
 // K == 0: the product is zero; only beta*C and the epilogue remain.
+// (Generated rows have no columns then, so fill is not called.)
 void run_empty_k(const Problem& p) {
     const int64_t N = p.B.N;
     for (int64_t m = 0; m < p.M; ++m) {
@@ -294,7 +321,7 @@ void run_problem(const Problem& p, bool allow_threads) {
         pool = &global_pool();
         threads = pool->size();
     }
-    const Grid g = make_grid(p.M, p.B.N, kern.mr, p.B.width, threads);
+    const Grid g = make_grid(p.M, p.B.N, kern.mr, p.B.width, threads, p.fill != nullptr);
     if (threads <= 1 || g.tasks() == 1) {
         for (int64_t task = 0; task < g.tasks(); ++task) run_task(p, kern, g, task);
         return;
@@ -302,19 +329,20 @@ void run_problem(const Problem& p, bool allow_threads) {
     pool->parallel_for(g.tasks(), [&](int64_t task, int) { run_task(p, kern, g, task); });
 }
 
-void check_packed_args(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,
-                       const GemmEpilogue& ep) {
+// A is checked by the caller (it is absent when rows are generated).
+void check_packed_args(int64_t M, const PackedMatrix& B, float* C, int64_t ldc, const GemmEpilogue& ep) {
     if (M < 0) throw std::invalid_argument("gemm_packed: negative M");
     if (M == 0 || B.n() == 0) return;
     if (!C || ldc < B.n()) throw std::invalid_argument("gemm_packed: null C or ldc < N");
-    if (B.k() > 0 && (!A || lda < B.k())) throw std::invalid_argument("gemm_packed: null A or lda < K");
     if (ep.residual && ep.ldr < B.n()) throw std::invalid_argument("gemm_packed: residual ldr < N");
 }
 
 void packed_impl(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,
                  const GemmEpilogue& ep, bool threads) {
-    check_packed_args(M, A, lda, B, C, ldc, ep);
-    Problem p{M, A, lda, BView{B.empty() ? nullptr : B.panel(0), B.k(), B.n(), B.panel_width(), B.isa()},
+    check_packed_args(M, B, C, ldc, ep);
+    if (M > 0 && B.n() > 0 && B.k() > 0 && (!A || lda < B.k()))
+        throw std::invalid_argument("gemm_packed: null A or lda < K");
+    Problem p{M, A, lda, nullptr, BView{B.empty() ? nullptr : B.panel(0), B.k(), B.n(), B.panel_width(), B.isa()},
               C, ldc, 1.f, 0.f, ep};
     run_problem(p, threads);
 }
@@ -340,7 +368,7 @@ void general_impl(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, 
         bcap = need;
     }
     if (K > 0) pack_panels(bbuf.get(), B, K, N, ldb, trans_b, width, 0, panels);
-    Problem p{M, A, lda, BView{bbuf.get(), K, N, width, isa}, C, ldc, alpha, beta, GemmEpilogue{}};
+    Problem p{M, A, lda, nullptr, BView{bbuf.get(), K, N, width, isa}, C, ldc, alpha, beta, GemmEpilogue{}};
     if (alpha == 0.f && K > 0) p.B.K = 0;   // C = beta * C, without 0 * inf surprises
     run_problem(p, threads);
 }
@@ -349,10 +377,11 @@ void general_impl(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, 
 
 // Tuning hook for measurements (not part of the public header).
 namespace gemm_detail {
-void set_gemm_blocking(int64_t kc, int64_t mc, int64_t nc) {
+void set_gemm_blocking(int64_t kc, int64_t mc, int64_t nc, int64_t alias_bytes) {
     if (kc > 0) g_blocking.kc = kc;
     if (mc > 0) g_blocking.mc = mc;
     if (nc > 0) g_blocking.nc = nc;
+    if (alias_bytes >= 0) g_blocking.alias_bytes = alias_bytes;
 }
 }  // namespace gemm_detail
 
@@ -364,6 +393,15 @@ void gemm_packed(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, 
 void gemm_packed_serial(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,
                         const GemmEpilogue& ep) {
     packed_impl(M, A, lda, B, C, ldc, ep, false);
+}
+
+void gemm_packed_rows(int64_t M, const GemmRowFill& fill, const PackedMatrix& B, float* C, int64_t ldc,
+                      const GemmEpilogue& ep) {
+    if (!fill) throw std::invalid_argument("gemm_packed_rows: empty fill function");
+    check_packed_args(M, B, C, ldc, ep);
+    Problem p{M, nullptr, B.k(), &fill,
+              BView{B.empty() ? nullptr : B.panel(0), B.k(), B.n(), B.panel_width(), B.isa()}, C, ldc, 1.f, 0.f, ep};
+    run_problem(p, true);
 }
 
 void gemm(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const float* B, int64_t ldb,

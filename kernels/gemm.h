@@ -2,13 +2,15 @@
 // activations multiplied against them with a fused epilogue (bias, residual, relu).
 //
 // Loop structure (BLIS style): the output is cut into (M-block x N-block) tasks handed to the
-// global pool; inside a task K is cut into blocks of about 256 so one B micro-panel (kc x 32)
-// stays in L1 while the MR-row slivers of A stream from L2; the register tile is 14x32 on
-// AVX-512, 6x16 on AVX2 and 4x16 in the portable kernel.
+// global pool; inside a task K is cut into blocks of about 256 so one B panel slice (kc x 32)
+// stays in L1 while the register tiles of A stream past it from L2. The register tile is 14x32
+// on AVX-512, 6x16 on AVX2 and 4x16 in the portable kernel. A is read in place (broadcasts
+// from its rows), except for row strides that alias in L1, which are copied per block.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 
 #include "engine/cpu_features.h"
 #include "engine/tensor.h"
@@ -64,6 +66,15 @@ PackedMatrix pack_weights_kn(const float* b, int64_t K, int64_t N, int64_t ldb);
 // Threads over global_pool(): the output is split into tiles (over N when M is small).
 void gemm_packed(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,
                  const GemmEpilogue& ep = {});
+
+// Implicit GEMM: the rows of A are generated on demand instead of being read from memory
+// (im2col fused into the product, so the column matrix never leaves the cache). fill(m0, rows,
+// dst, ld) writes rows [m0, m0 + rows) of the M x K matrix A, all K columns, to dst with row
+// stride ld. It runs on the pool's threads, concurrently for disjoint rows, so it must not use
+// the pool itself. Each row is generated once per N block (usually exactly once).
+using GemmRowFill = std::function<void(int64_t m0, int64_t rows, float* dst, int64_t ld)>;
+void gemm_packed_rows(int64_t M, const GemmRowFill& fill, const PackedMatrix& B, float* C, int64_t ldc,
+                      const GemmEpilogue& ep = {});
 
 // General GEMM on unpacked operands: C = alpha * A * op(B) + beta * C, where op(B) = B stored
 // [K, N] (row stride ldb), or B^T when trans_b (B stored [N, K], row stride ldb). B is packed

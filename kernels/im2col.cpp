@@ -14,36 +14,46 @@ int64_t min_rows(int64_t floats_per_row) {
     return std::max<int64_t>(1, 16384 / std::max<int64_t>(1, floats_per_row));
 }
 
+// One column-matrix row: output pixel (oy, ox).
+void im2col_pixel(const Im2colGeometry& g, const float* in, int oy, int ox, float* row) {
+    const int64_t seg = static_cast<int64_t>(g.kw) * g.cin;   // one kernel row
+    const int ix0 = ox * g.stride - g.pad;
+    // Kernel columns kx in [kx_lo, kx_hi) land inside the image.
+    const int kx_lo = std::max(0, -ix0);
+    const int kx_hi = std::min(g.kw, g.W - ix0);
+    for (int ky = 0; ky < g.kh; ++ky) {
+        float* d = row + ky * seg;
+        const int iy = oy * g.stride - g.pad + ky;
+        if (iy < 0 || iy >= g.H || kx_lo >= kx_hi) {
+            std::memset(d, 0, static_cast<size_t>(seg) * sizeof(float));
+            continue;
+        }
+        if (kx_lo > 0) std::memset(d, 0, static_cast<size_t>(kx_lo) * g.cin * sizeof(float));
+        std::memcpy(d + static_cast<int64_t>(kx_lo) * g.cin, in + (static_cast<int64_t>(iy) * g.W + ix0 + kx_lo) * g.cin,
+                    static_cast<size_t>(kx_hi - kx_lo) * g.cin * sizeof(float));
+        if (kx_hi < g.kw)
+            std::memset(d + static_cast<int64_t>(kx_hi) * g.cin, 0,
+                        static_cast<size_t>(g.kw - kx_hi) * g.cin * sizeof(float));
+    }
+}
+
 }  // namespace
+
+void im2col_rows_nhwc(const Im2colGeometry& g, const float* in, int64_t p0, int64_t count, float* dst, int64_t ld) {
+    int oy = static_cast<int>(p0 / g.Wo), ox = static_cast<int>(p0 % g.Wo);
+    for (int64_t i = 0; i < count; ++i) {
+        im2col_pixel(g, in, oy, ox, dst + i * ld);
+        if (++ox == g.Wo) {
+            ox = 0;
+            ++oy;
+        }
+    }
+}
 
 void im2col_nhwc(const Im2colGeometry& g, const float* in, float* cols) {
     const int64_t K = g.cols();
-    const int64_t seg = static_cast<int64_t>(g.kw) * g.cin;   // one kernel row
     parallel_range(g.Ho, min_rows(static_cast<int64_t>(g.Wo) * K), [&](int64_t oy0, int64_t oy1) {
-        for (int64_t oy = oy0; oy < oy1; ++oy) {
-            for (int ox = 0; ox < g.Wo; ++ox) {
-                float* row = cols + (oy * g.Wo + ox) * K;
-                const int ix0 = ox * g.stride - g.pad;
-                // Kernel columns kx in [kx_lo, kx_hi) land inside the image.
-                const int kx_lo = std::max(0, -ix0);
-                const int kx_hi = std::min(g.kw, g.W - ix0);
-                for (int ky = 0; ky < g.kh; ++ky) {
-                    float* d = row + ky * seg;
-                    const int iy = static_cast<int>(oy) * g.stride - g.pad + ky;
-                    if (iy < 0 || iy >= g.H || kx_lo >= kx_hi) {
-                        std::memset(d, 0, static_cast<size_t>(seg) * sizeof(float));
-                        continue;
-                    }
-                    if (kx_lo > 0) std::memset(d, 0, static_cast<size_t>(kx_lo) * g.cin * sizeof(float));
-                    std::memcpy(d + static_cast<int64_t>(kx_lo) * g.cin,
-                                in + (static_cast<int64_t>(iy) * g.W + ix0 + kx_lo) * g.cin,
-                                static_cast<size_t>(kx_hi - kx_lo) * g.cin * sizeof(float));
-                    if (kx_hi < g.kw)
-                        std::memset(d + static_cast<int64_t>(kx_hi) * g.cin, 0,
-                                    static_cast<size_t>(g.kw - kx_hi) * g.cin * sizeof(float));
-                }
-            }
-        }
+        im2col_rows_nhwc(g, in, oy0 * g.Wo, (oy1 - oy0) * g.Wo, cols + oy0 * g.Wo * K, K);
     });
 }
 
@@ -77,21 +87,25 @@ void col2im_nhwc(const Im2colGeometry& g, const float* cols, float* dx) {
     });
 }
 
-void gather_strided_pixels(const Im2colGeometry& g, const float* in, float* dst) {
+void gather_strided_rows(const Im2colGeometry& g, const float* in, int64_t p0, int64_t count, float* dst, int64_t ld) {
     const int cin = g.cin;
-    parallel_range(g.Ho, min_rows(static_cast<int64_t>(g.Wo) * cin), [&](int64_t oy0, int64_t oy1) {
-        for (int64_t oy = oy0; oy < oy1; ++oy) {
-            const int64_t iy = oy * g.stride - g.pad;
-            for (int ox = 0; ox < g.Wo; ++ox) {
-                float* d = dst + (oy * g.Wo + ox) * cin;
-                const int64_t ix = static_cast<int64_t>(ox) * g.stride - g.pad;
-                if (iy < 0 || iy >= g.H || ix < 0 || ix >= g.W) {
-                    std::memset(d, 0, static_cast<size_t>(cin) * sizeof(float));
-                } else {
-                    std::memcpy(d, in + (iy * g.W + ix) * cin, static_cast<size_t>(cin) * sizeof(float));
-                }
-            }
+    int oy = static_cast<int>(p0 / g.Wo), ox = static_cast<int>(p0 % g.Wo);
+    for (int64_t i = 0; i < count; ++i) {
+        float* d = dst + i * ld;
+        const int64_t iy = static_cast<int64_t>(oy) * g.stride - g.pad;
+        const int64_t ix = static_cast<int64_t>(ox) * g.stride - g.pad;
+        if (iy < 0 || iy >= g.H || ix < 0 || ix >= g.W) std::memset(d, 0, static_cast<size_t>(cin) * sizeof(float));
+        else std::memcpy(d, in + (iy * g.W + ix) * cin, static_cast<size_t>(cin) * sizeof(float));
+        if (++ox == g.Wo) {
+            ox = 0;
+            ++oy;
         }
+    }
+}
+
+void gather_strided_pixels(const Im2colGeometry& g, const float* in, float* dst) {
+    parallel_range(g.Ho, min_rows(static_cast<int64_t>(g.Wo) * g.cin), [&](int64_t oy0, int64_t oy1) {
+        gather_strided_rows(g, in, oy0 * g.Wo, (oy1 - oy0) * g.Wo, dst + oy0 * g.Wo * g.cin, g.cin);
     });
 }
 

@@ -20,6 +20,10 @@ struct Im2colGeometry {
 // Parallel over output rows on global_pool().
 void im2col_nhwc(const Im2colGeometry& g, const float* in, float* cols);
 
+// Rows [p0, p0 + count) of the same matrix (output pixels in raster order) into dst with row
+// stride ld, on the calling thread: the row generator of the implicit GEMM.
+void im2col_rows_nhwc(const Im2colGeometry& g, const float* in, int64_t p0, int64_t count, float* dst, int64_t ld);
+
 // The adjoint: dx[iy, ix, ci] = sum of every column entry that im2col would have read from
 // (iy, ix, ci). dx is overwritten. Parallel over input rows (each thread owns its rows, so the
 // accumulation needs no atomics).
@@ -27,5 +31,7 @@ void col2im_nhwc(const Im2colGeometry& g, const float* cols, float* dx);
 
 // Rows of a strided 1x1 convolution: dst[(oy*Wo + ox) * cin + ci] = in[oy*s, ox*s, ci].
 void gather_strided_pixels(const Im2colGeometry& g, const float* in, float* dst);
+// Rows [p0, p0 + count) of it into dst with row stride ld, on the calling thread.
+void gather_strided_rows(const Im2colGeometry& g, const float* in, int64_t p0, int64_t count, float* dst, int64_t ld);
 
 }  // namespace exot

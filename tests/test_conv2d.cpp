@@ -73,6 +73,8 @@ const ConvCase kConvCases[] = {
     {256, 64, 1, 1, 0, 4, 3},
     {24, 40, 1, 2, 0, 9, 8},    // 1x1 s2 (gathered rows)
     {13, 9, 1, 2, 0, 7, 7},
+    {1300, 8, 1, 2, 0, 5, 4},   // 1x1 s2 with K above the generated-rows limit: gathered into scratch
+    {150, 70, 3, 1, 1, 6, 6},   // K = 1350: im2col into scratch
     {6, 11, 3, 1, 0, 7, 9},     // no padding
     {4, 6, 1, 1, 1, 4, 5},      // 1x1 with padding: general path
     {5, 7, 5, 3, 2, 11, 10},    // other kernel/stride
@@ -259,7 +261,13 @@ TEST_CASE("bad convolution arguments throw") {
                     std::invalid_argument);
     const Conv2dLayer layer = make_conv2d(Conv2dShape{3, 1, 3, 3, 1, 1}, w.data(), nullptr, nullptr, nullptr);
     std::vector<float> in(3 * 4 * 4), out(16);
-    CHECK_THROWS_AS(conv2d_nhwc(layer, in.data(), 4, 4, out.data(), nullptr, false, nullptr), std::invalid_argument);
+    CHECK_THROWS_AS(conv2d_nhwc(layer, nullptr, 4, 4, out.data(), nullptr, false, nullptr), std::invalid_argument);
+    // A convolution whose column matrix is materialised needs its scratch.
+    const std::vector<float> wbig(150 * 9, 1.f);
+    const Conv2dLayer big = make_conv2d(Conv2dShape{150, 1, 3, 3, 1, 1}, wbig.data(), nullptr, nullptr, nullptr);
+    REQUIRE(conv2d_scratch_floats(big, 4, 4) > 0);
+    std::vector<float> inbig(150 * 4 * 4);
+    CHECK_THROWS_AS(conv2d_nhwc(big, inbig.data(), 4, 4, out.data(), nullptr, false, nullptr), std::invalid_argument);
     CHECK_THROWS_AS(conv2d_scratch_floats(layer, 0, 4), std::invalid_argument);
     CHECK_THROWS_AS(make_conv2d_input_grad(Conv2dShape{3, 1, 3, 3, 0, 1}, w.data(), nullptr), std::invalid_argument);
 }

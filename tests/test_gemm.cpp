@@ -205,6 +205,43 @@ TEST_CASE("gemm_packed with every epilogue combination") {
     }
 }
 
+TEST_CASE("gemm_packed_rows (rows generated on demand) equals gemm_packed on the stored rows") {
+    IsaGuard guard;
+    struct Case { int64_t M, N, K; };
+    const Case cases[] = {{1, 5, 3}, {13, 64, 147}, {100, 33, 576}, {257, 70, 1100}, {1000, 40, 64}};
+    for (Isa isa : isas_on_this_cpu()) {
+        REQUIRE(set_isa_limit(isa));
+        for (int threads : {1, 2}) {
+            set_num_threads(threads);
+            for (const Case& c : cases) {
+                const auto A = random_vec(static_cast<size_t>(c.M * c.K), 41);
+                const auto Wt = random_vec(static_cast<size_t>(c.N * c.K), 42);
+                const auto bias = random_vec(static_cast<size_t>(c.N), 43);
+                const PackedMatrix P = pack_weights(Wt.data(), c.N, c.K, c.K);
+                std::vector<int> filled(static_cast<size_t>(c.M), 0);
+                const GemmRowFill fill = [&](int64_t m0, int64_t rows, float* dst, int64_t ld) {
+                    CHECK(ld >= c.K);
+                    for (int64_t r = 0; r < rows; ++r) {
+                        ++filled[static_cast<size_t>(m0 + r)];
+                        for (int64_t k = 0; k < c.K; ++k) dst[r * ld + k] = A[static_cast<size_t>((m0 + r) * c.K + k)];
+                    }
+                };
+                GemmEpilogue ep;
+                ep.bias = bias.data();
+                ep.relu = true;
+                std::vector<float> C1(static_cast<size_t>(c.M * c.N)), C2(C1.size());
+                gemm_packed_rows(c.M, fill, P, C1.data(), c.N, ep);
+                gemm_packed(c.M, A.data(), c.K, P, C2.data(), c.N, ep);
+                expect_close(C1.data(), C2.data(), c.M, c.N, c.N, c.K,
+                             isa_label(isa, threads) + " generated rows M=" + std::to_string(c.M));
+                bool every_row = true;
+                for (int f : filled) every_row = every_row && f >= 1;
+                CHECK(every_row);
+            }
+        }
+    }
+}
+
 TEST_CASE("pack_weights and pack_weights_kn describe the same B") {
     IsaGuard guard;
     for (Isa isa : isas_on_this_cpu()) {

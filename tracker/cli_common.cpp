@@ -4,16 +4,18 @@
 #include <fstream>
 
 #include "engine/thread_pool.h"
+#include "tracker/options_file.h"
 
 namespace exot {
 
 TrackerOptions tracker_options(const CliArgs& a) {
     TrackerOptions o;
+    if (a.has("config")) read_options_file(a.str("config"), o);
     if (a.has("epsilon")) {
         o.epsilon = a.number("epsilon", 0);
         if (o.epsilon < 0) throw UsageError("--epsilon must be >= 0");
     }
-    o.exit_window = a.integer("exit-window", -1, 1, 1 << 20);
+    o.exit_window = a.integer("exit-window", o.exit_window, 1, 1 << 20);
     if (a.has("exit-threshold")) o.exit_threshold = a.number("exit-threshold", 0);
     o.odin = !a.flag("no-odin");
     return o;

@@ -11,7 +11,8 @@
 
 namespace exot {
 
-// --epsilon, --exit-window, --exit-threshold, --no-odin
+// --config FILE (an options file, tracker/options_file.h), then --epsilon, --exit-window,
+// --exit-threshold, --no-odin, which override the file's values.
 TrackerOptions tracker_options(const CliArgs& a);
 int default_threads();
 // "x,y,w,h" -> Box; UsageError for anything but 4 finite numbers with w, h > 0.

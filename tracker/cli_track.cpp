@@ -20,7 +20,9 @@ namespace {
 const char* kTrackUsage =
     "usage: exot track --weights W.exot --frames DIR --init x,y,w,h --out results.tsv\n"
     "                  [--threads N] [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--no-odin]\n"
-    "                  [--dump DIR] [--replay REF.tsv] [--quiet]";
+    "                  [--config OPTIONS.txt] [--dump DIR] [--replay REF.tsv] [--quiet]\n"
+    "--config reads odin_epsilon, exit_threshold, exit_window ('key = value' lines, as written by\n"
+    "'exot calibrate --out'); --epsilon, --exit-window and --exit-threshold override it.";
 
 struct ReplayStats {
     int frames = 0, agree = 0;
@@ -31,7 +33,7 @@ struct ReplayStats {
 
 int cmd_track(int argc, char** argv) {
     CliArgs a(argc, argv, {"weights", "frames", "init", "out", "threads", "epsilon", "exit-window", "exit-threshold",
-                           "dump", "replay"},
+                           "dump", "replay", "config"},
               {"no-odin", "quiet", "help"});
     if (a.flag("help")) {
         std::puts(kTrackUsage);
@@ -85,12 +87,17 @@ int cmd_track(int argc, char** argv) {
         results.write(r);
         ms.push_back(r.ms);
         if (!quiet) std::printf("%s\n", format_frame_line(r).c_str());
-        if (a.has("dump") && i == 1) write_dump(a.str("dump"), collect_dump(tracker.network()));
+        if (a.has("dump") && i == 1) {
+            const OdinStepView odin = tracker.odin_step();
+            write_dump(a.str("dump"), collect_dump(tracker.network(), &odin));
+        }
     }
     std::sort(ms.begin(), ms.end());
     const double median = ms.empty() ? 0 : ms[ms.size() / 2];
     std::printf("tracked %zu frames (%zu after initialisation), median frame %.1f ms (%.1f fps), %d threads -> %s\n",
                 frames.size(), ms.size(), median, median > 0 ? 1000.0 / median : 0.0, num_threads(), out.c_str());
+    std::printf("exit decision: epsilon %g, moving average over %d frames, exit below %g\n", tracker.epsilon(),
+                tracker.exit_decision().window(), tracker.exit_decision().threshold());
     if (replay)
         std::printf("replay: %d/%d frames agree with the reference (box <= 2e-4 of the crop, conf and score <= 1e-4); "
                     "worst: box %.3g of the crop, conf %.3g, score %.3g\n",

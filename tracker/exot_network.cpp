@@ -1,5 +1,6 @@
 #include "tracker/exot_network.h"
 
+#include <chrono>
 #include <cstring>
 
 #include "tracker/param_spec.h"
@@ -82,8 +83,13 @@ void ExotNetwork::run_template(int slot) {
 }
 
 void ExotNetwork::run_search() {
+    using clock = std::chrono::steady_clock;
+    const auto t0 = clock::now();
     search_graph_.run();
+    const auto t1 = clock::now();
     if (ood_) ood_->forward(search_feat());
+    search_ms_ = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
+    ood_ms_ = std::chrono::duration<double, std::milli>(clock::now() - t1).count();
 }
 
 Tensor ExotNetwork::find(const std::string& name) {

@@ -58,6 +58,10 @@ public:
     // Search crop -> box, confidence, and (with an OOD head) h, g, f of the search tokens.
     void run_search();
 
+    // Wall time of the last run_search(): the search graph, and the OOD head's forward in it.
+    double last_search_ms() const { return search_ms_; }
+    double last_ood_ms() const { return ood_ms_; }
+
     const float* pred_box() const { return box_.data(); }  // normalised (cx, cy, w, h) in the crop
     float conf_logit() const { return logit_[0]; }
     const float* sequence_feat() const { return seq_.data(); }                 // [L, d]
@@ -78,6 +82,7 @@ private:
     std::vector<uint8_t> mask_;
     Graph template_graph_{"template"}, search_graph_{"search"};
     std::unique_ptr<OodHead> ood_;
+    double search_ms_ = 0, ood_ms_ = 0;
 };
 
 }  // namespace exot

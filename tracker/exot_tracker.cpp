@@ -29,15 +29,6 @@ void check_box(const Box& b) {
     if (!(b.w > 0) || !(b.h > 0)) throw std::invalid_argument("box has zero or negative size");
 }
 
-float ood_score(OdinVersion v, const float* h, const float* f, float g, int classes, int* argmax) {
-    const float* s = v == OdinVersion::H ? h : f;
-    int best = 0;
-    for (int i = 1; i < classes; ++i)
-        if (s[i] > s[best]) best = i;
-    *argmax = best;
-    return v == OdinVersion::G ? g : s[best];
-}
-
 }  // namespace
 
 ExotTracker::ExotTracker(std::shared_ptr<const ExotWeights> weights, const TrackerOptions& opt)
@@ -46,8 +37,35 @@ ExotTracker::ExotTracker(std::shared_ptr<const ExotWeights> weights, const Track
     epsilon_ = opt.epsilon >= 0 ? opt.epsilon : c.odin_epsilon;
     exit_ = ExitDecision(opt.exit_window >= 1 ? opt.exit_window : c.exit_window,
                          std::isnan(opt.exit_threshold) ? c.exit_threshold : opt.exit_threshold);
-    if (c.hidden_dim != kPosChannels)
-        throw std::invalid_argument("the sine position encoding needs hidden_dim " + std::to_string(kPosChannels));
+    if (const OodHead* ood = net_.ood_head(); ood && opt_.odin) {
+        const OodHeadWeights& w = ood->weights();
+        odin_grad_ = std::make_unique<OodGradient>(w);
+        perturbed_head_ = std::make_unique<OodHead>(w);
+        const size_t n = size_t(w.in_size) * w.in_size * w.in_channels;
+        odin_gradient_.assign(n, 0.f);
+        odin_sign_.assign(n, 0.f);
+        odin_x_hat_.assign(n, 0.f);
+    }
+}
+
+void ExotTracker::run_odin_step(OodHead& head) {
+    const ExotConfig& c = net_.config();
+    const OodHeadWeights& w = head.weights();
+    odin_grad_->input_gradient(head, c.odin_version, odin_gradient_.data());
+    odin_perturb(head.input(), odin_gradient_.data(), w.in_size * w.in_size, w.in_channels, c.norm_std.data(),
+                 static_cast<float>(epsilon_), odin_x_hat_.data(), odin_sign_.data());
+    perturbed_head_->forward(odin_x_hat_.data());
+    odin_ran_ = true;
+}
+
+OdinStepView ExotTracker::odin_step() const {
+    OdinStepView v;
+    if (!odin_ran_) return v;
+    v.grad = odin_gradient_.data();
+    v.sign = odin_sign_.data();
+    v.x_hat = odin_x_hat_.data();
+    v.perturbed = perturbed_head_.get();
+    return v;
 }
 
 void ExotTracker::set_template(const Image& frame, const Box& box, int slot) {
@@ -57,7 +75,7 @@ void ExotTracker::set_template(const Image& frame, const Box& box, int slot) {
     const int tf = c.template_feat(), tt = net_.template_tokens();
     feat_mask_ = feature_mask(crop_.mask.data(), c.template_size, c.template_size, tf, tf);
     std::memcpy(net_.sequence_mask() + slot * tt, feat_mask_.data(), size_t(tt));
-    sine_position_encoding(feat_mask_.data(), tf, tf, net_.sequence_pos() + size_t(slot) * tt * c.hidden_dim);
+    sine_position_encoding(feat_mask_.data(), tf, tf, net_.sequence_pos() + size_t(slot) * tt * c.hidden_dim, c.hidden_dim);
     net_.run_template(slot);
 }
 
@@ -100,7 +118,7 @@ FrameResult ExotTracker::step(const Image& frame, const Box& state, int rule) {
     normalize_rgb(crop_.rgb.data(), crop_.rgb.size() / 3, normalization(c), net_.search_input());
     feat_mask_ = feature_mask(crop_.mask.data(), c.search_size, c.search_size, sf, sf);
     std::memcpy(net_.sequence_mask() + 2 * tt, feat_mask_.data(), size_t(sf) * sf);
-    sine_position_encoding(feat_mask_.data(), sf, sf, net_.sequence_pos() + size_t(2 * tt) * c.hidden_dim);
+    sine_position_encoding(feat_mask_.data(), sf, sf, net_.sequence_pos() + size_t(2 * tt) * c.hidden_dim, c.hidden_dim);
     net_.run_search();
 
     FrameResult r;
@@ -112,24 +130,33 @@ FrameResult ExotTracker::step(const Image& frame, const Box& state, int rule) {
     r.conf = 1.0f / (1.0f + std::exp(-r.conf_logit));
     const Box mapped = map_box_back(r.pred, state, crop_.resize_factor, c.search_size);
     r.box = clip_box(mapped, frame.height, frame.width, 10.0);
+    odin_ran_ = false;
     if (OodHead* ood = net_.ood_head()) {
-        const OodHeadWeights& w = ood->weights();
-        int am = 0;
-        r.f_max = ood_score(OdinVersion::Ori, ood->h(), ood->f(), ood->g(), w.classes, &r.f_argmax);
-        r.h_max = ood_score(OdinVersion::H, ood->h(), ood->f(), ood->g(), w.classes, &am);
+        r.f_max = odin_score(*ood, OdinVersion::Ori, &r.f_argmax);
+        r.h_max = odin_score(*ood, OdinVersion::H, nullptr);
         r.g = ood->g();
-        r.score = ood_score(c.odin_version, ood->h(), ood->f(), ood->g(), w.classes, &am);
+        r.score = odin_score(*ood, c.odin_version, nullptr);
         r.score_perturbed = r.score;
         r.f_pert_argmax = r.f_argmax;
+        if (odin_grad_) {
+            const auto t1 = std::chrono::steady_clock::now();
+            run_odin_step(*ood);
+            r.odin_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+            r.score_perturbed = odin_score(*perturbed_head_, c.odin_version, nullptr);
+            odin_score(*perturbed_head_, OdinVersion::Ori, &r.f_pert_argmax);
+        }
         r.score_avg = static_cast<float>(exit_.add(r.score_perturbed));
         r.exit = exit_.exit();
     }
     state_ = r.box;
     const bool update = rule == kUpdateForced ||
                         (rule == kUpdateByConfidence && r.frame % c.update_interval == 0 && r.conf > c.update_threshold);
+    r.ood_ms = net_.last_ood_ms();
     if (update) {
+        const auto t2 = std::chrono::steady_clock::now();
         set_template(frame, r.box, 1);
         r.template_updated = true;
+        r.template_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t2).count();
     }
     r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return r;

@@ -12,6 +12,7 @@
 #include "tracker/exit_decision.h"
 #include "tracker/exot_network.h"
 #include "tracker/image.h"
+#include "tracker/ood_gradient.h"
 
 namespace exot {
 
@@ -39,6 +40,9 @@ struct FrameResult {
     float f_max = 0, h_max = 0, g = 0;
     bool template_updated = false;
     double ms = 0;            // wall time of the frame
+    double ood_ms = 0;        // of which: the OOD head's forward on the search feature
+    double odin_ms = 0;       //           the ODIN step (gradient, perturbation, head re-run)
+    double template_ms = 0;   //           the template update (0 when none)
 };
 
 class ExotTracker {
@@ -59,10 +63,16 @@ public:
     double epsilon() const { return epsilon_; }
     ExotNetwork& network() { return net_; }
     const ExitDecision& exit_decision() const { return exit_; }
+    // The ODIN step of the last tracked frame (gradient, sign tensor, x_hat and the head run on
+    // x_hat), for the dumps; all null when no step ran. The network's own OOD head keeps the
+    // unperturbed activations.
+    OdinStepView odin_step() const;
 
 private:
     FrameResult step(const Image& frame, const Box& state, int update_rule);
     void set_template(const Image& frame, const Box& box, int slot);
+    // grad = d(-S)/dx of the network's head, x_hat = x - eps * sign, S(x_hat) on perturbed_head_.
+    void run_odin_step(OodHead& head);
 
     ExotNetwork net_;
     TrackerOptions opt_;
@@ -71,6 +81,10 @@ private:
     Crop crop_;
     std::vector<uint8_t> feat_mask_;
     std::vector<float> pos_;
+    std::unique_ptr<OodGradient> odin_grad_;
+    std::unique_ptr<OodHead> perturbed_head_;           // the OOD head re-run on x_hat
+    std::vector<float> odin_gradient_, odin_sign_, odin_x_hat_;
+    bool odin_ran_ = false;
     Box state_;
     int frame_id_ = 0;
     bool initialized_ = false;

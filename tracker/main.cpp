@@ -15,6 +15,8 @@ const char* kUsage =
     "  info WEIGHTS.exot        describe and verify a weights file\n"
     "  info --cpu               the CPU features the kernels dispatch on\n"
     "  track --weights W --frames DIR --init x,y,w,h --out results.tsv   follow a target\n"
+    "  calibrate --weights W --data DIR [--out options.txt]   choose epsilon and the exit threshold\n"
+    "  bench --weights W [--frames DIR] [--threads N] [--json FILE]   latency per frame and per block\n"
     "run 'exot COMMAND --help' for a command's options\n";
 
 }  // namespace
@@ -28,6 +30,8 @@ int main(int argc, char** argv) {
     try {
         if (cmd == "info") return exot::cmd_info(argc - 2, argv + 2);
         if (cmd == "track") return exot::cmd_track(argc - 2, argv + 2);
+        if (cmd == "bench") return exot::cmd_bench(argc - 2, argv + 2);
+        if (cmd == "calibrate") return exot::cmd_calibrate(argc - 2, argv + 2);
         std::fprintf(stderr, "exot: unknown command '%s'\n%s", cmd.c_str(), kUsage);
         return 2;
     } catch (const exot::UsageError& e) {

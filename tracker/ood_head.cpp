@@ -1,6 +1,8 @@
 #include "tracker/ood_head.h"
 
 #include <cmath>
+#include <stdexcept>
+#include <utility>
 
 #include "kernels/elementwise.h"
 #include "kernels/pooling.h"
@@ -8,36 +10,70 @@
 
 namespace exot {
 
-OodHeadWeights load_ood_head(const WeightsFile& f, const ExotConfig& cfg, LayerStore& st) {
+OodHeadWeights make_ood_head_weights(OodHeadParams p, LayerStore& st) {
+    if (p.in_size <= 0 || p.in_channels <= 0 || p.reduce <= 0 || p.mlp1 <= 0 || p.mlp2 <= 0 || p.classes <= 0)
+        throw std::invalid_argument("OOD head: every size must be positive");
+    for (const float* q : {p.conv1_oihw, p.conv2_oihw, p.fc1_weight, p.fc1_bias, p.fc2_weight, p.fc2_bias,
+                           p.h_weight, p.h_bias, p.g_weight})
+        if (!q) throw std::invalid_argument("OOD head: a parameter is missing");
+    for (const FoldedBatchNorm* bn : {&p.bn1, &p.bn2})
+        if (bn->scale.size() != size_t(p.reduce) || bn->shift.size() != size_t(p.reduce))
+            throw std::invalid_argument("OOD head: batch norm size differs from the reduce width");
     OodHeadWeights w;
-    w.in_size = cfg.search_feat();
-    w.in_channels = cfg.hidden_dim;
-    w.reduce = cfg.ood_reduce_dim;
-    w.mlp1 = cfg.ood_mlp_dims[0];
-    w.mlp2 = cfg.ood_mlp_dims[1];
-    w.classes = cfg.ood_classes;
+    w.in_size = p.in_size;
+    w.in_channels = p.in_channels;
+    w.reduce = p.reduce;
+    w.mlp1 = p.mlp1;
+    w.mlp2 = p.mlp2;
+    w.classes = p.classes;
     const int c = w.in_channels, r = w.reduce;
-    w.bn1 = fold_batch_norm(f, "odin_cls.reduceNet.2");
-    w.bn2 = fold_batch_norm(f, "odin_cls.reduceNet.5");
-    w.conv1_oihw = tensor_f32(f, "odin_cls.reduceNet.1.weight", int64_t(r) * c * 9);
-    w.conv2_oihw = tensor_f32(f, "odin_cls.reduceNet.4.weight", int64_t(r) * r * 9);
+    w.bn1 = std::move(p.bn1);
+    w.bn2 = std::move(p.bn2);
+    w.conv1_oihw = p.conv1_oihw;
+    w.conv2_oihw = p.conv2_oihw;
     w.conv1 = st.add(make_conv2d({c, r, 3, 3, 2, 1}, w.conv1_oihw, nullptr, w.bn1.scale.data(), w.bn1.shift.data()));
     w.conv2 = st.add(make_conv2d({r, r, 3, 3, 1, 1}, w.conv2_oihw, nullptr, w.bn2.scale.data(), w.bn2.shift.data()));
-    w.fc1_weight = tensor_f32(f, "odin_cls.layers.0.weight", int64_t(w.mlp1) * r);
+    w.fc1_weight = p.fc1_weight;
     w.fc1 = st.add(pack_weights(w.fc1_weight, w.mlp1, r, r));
-    w.fc1_bias = tensor_f32(f, "odin_cls.layers.0.bias", w.mlp1);
-    w.fc2_weight = tensor_f32(f, "odin_cls.layers.1.weight", int64_t(w.mlp2) * w.mlp1);
+    w.fc1_bias = p.fc1_bias;
+    w.fc2_weight = p.fc2_weight;
     w.fc2 = st.add(pack_weights(w.fc2_weight, w.mlp2, w.mlp1, w.mlp1));
-    w.fc2_bias = tensor_f32(f, "odin_cls.layers.1.bias", w.mlp2);
-    w.h_weight = tensor_f32(f, "odin_cls.h.weight", int64_t(w.classes) * w.mlp2);
+    w.fc2_bias = p.fc2_bias;
+    w.h_weight = p.h_weight;
     w.h = st.add(pack_weights(w.h_weight, w.classes, w.mlp2, w.mlp2));
-    w.h_bias = tensor_f32(f, "odin_cls.h.bias", w.classes);
-    w.g_weight = tensor_f32(f, "odin_cls.g.0.weight", w.mlp2);
-    w.g_bias = tensor_f32(f, "odin_cls.g.0.bias", 1)[0];
-    const FoldedBatchNorm gbn = fold_batch_norm(f, "odin_cls.g.1");
-    w.g_bn_scale = gbn.scale[0];
-    w.g_bn_shift = gbn.shift[0];
+    w.h_bias = p.h_bias;
+    w.g_weight = p.g_weight;
+    w.g_bias = p.g_bias;
+    w.g_bn_scale = p.g_bn_scale;
+    w.g_bn_shift = p.g_bn_shift;
     return w;
+}
+
+OodHeadWeights load_ood_head(const WeightsFile& f, const ExotConfig& cfg, LayerStore& st) {
+    OodHeadParams p;
+    p.in_size = cfg.search_feat();
+    p.in_channels = cfg.hidden_dim;
+    p.reduce = cfg.ood_reduce_dim;
+    p.mlp1 = cfg.ood_mlp_dims[0];
+    p.mlp2 = cfg.ood_mlp_dims[1];
+    p.classes = cfg.ood_classes;
+    const int64_t c = p.in_channels, r = p.reduce;
+    p.bn1 = fold_batch_norm(f, "odin_cls.reduceNet.2");
+    p.bn2 = fold_batch_norm(f, "odin_cls.reduceNet.5");
+    p.conv1_oihw = tensor_f32(f, "odin_cls.reduceNet.1.weight", r * c * 9);
+    p.conv2_oihw = tensor_f32(f, "odin_cls.reduceNet.4.weight", r * r * 9);
+    p.fc1_weight = tensor_f32(f, "odin_cls.layers.0.weight", int64_t(p.mlp1) * r);
+    p.fc1_bias = tensor_f32(f, "odin_cls.layers.0.bias", p.mlp1);
+    p.fc2_weight = tensor_f32(f, "odin_cls.layers.1.weight", int64_t(p.mlp2) * p.mlp1);
+    p.fc2_bias = tensor_f32(f, "odin_cls.layers.1.bias", p.mlp2);
+    p.h_weight = tensor_f32(f, "odin_cls.h.weight", int64_t(p.classes) * p.mlp2);
+    p.h_bias = tensor_f32(f, "odin_cls.h.bias", p.classes);
+    p.g_weight = tensor_f32(f, "odin_cls.g.0.weight", p.mlp2);
+    p.g_bias = tensor_f32(f, "odin_cls.g.0.bias", 1)[0];
+    const FoldedBatchNorm gbn = fold_batch_norm(f, "odin_cls.g.1");
+    p.g_bn_scale = gbn.scale[0];
+    p.g_bn_shift = gbn.shift[0];
+    return make_ood_head_weights(std::move(p), st);
 }
 
 OodHead::OodHead(const OodHeadWeights& w) : w_(w) {

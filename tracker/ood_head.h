@@ -37,6 +37,25 @@ struct OodHeadWeights {
     int in_size = 0, in_channels = 0, reduce = 0, mlp1 = 0, mlp2 = 0, classes = 0;
 };
 
+// The head's parameters as the checkpoint holds them (conv OIHW, linear [out, in]), before any
+// packing. The pointers must outlive the weights built from them.
+struct OodHeadParams {
+    int in_size = 0, in_channels = 0, reduce = 0, mlp1 = 0, mlp2 = 0, classes = 0;
+    const float* conv1_oihw = nullptr;   // [reduce, in_channels, 3, 3], stride 2
+    const float* conv2_oihw = nullptr;   // [reduce, reduce, 3, 3]
+    FoldedBatchNorm bn1, bn2;            // the batch norms after conv1 / conv2, [reduce] each
+    const float* fc1_weight = nullptr;   // [mlp1, reduce]
+    const float* fc1_bias = nullptr;
+    const float* fc2_weight = nullptr;   // [mlp2, mlp1]
+    const float* fc2_bias = nullptr;
+    const float* h_weight = nullptr;     // [classes, mlp2]
+    const float* h_bias = nullptr;
+    const float* g_weight = nullptr;     // [mlp2]
+    float g_bias = 0, g_bn_scale = 1, g_bn_shift = 0;
+};
+
+// Folds the batch norms into the convolutions and packs every matrix into `store`.
+OodHeadWeights make_ood_head_weights(OodHeadParams p, LayerStore& store);
 OodHeadWeights load_ood_head(const WeightsFile& f, const ExotConfig& cfg, LayerStore& store);
 
 // The head's forward as its own graph: x is copied into the graph's input buffer, so the

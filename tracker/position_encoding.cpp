@@ -27,9 +27,15 @@ std::vector<uint8_t> feature_mask(const uint8_t* mask, int h, int w, int out_h, 
     return out;
 }
 
-void sine_position_encoding(const uint8_t* feat_mask, int hf, int wf, float* out) {
+void sine_position_encoding(const uint8_t* feat_mask, int hf, int wf, float* out, int channels) {
     if (!feat_mask || !out || hf <= 0 || wf <= 0)
         throw std::invalid_argument("sine_position_encoding: empty mask or non-positive size");
+    // Upstream builds N_steps = hidden_dim // 2 features per axis and concatenates the two
+    // axes, so an odd hidden_dim could not be added to the features at all.
+    if (channels <= 0 || channels % 2 != 0)
+        throw std::invalid_argument("sine_position_encoding: the channel count (hidden_dim) must be even and positive, got " +
+                                    std::to_string(channels));
+    const int per_axis = channels / 2;
     const float eps = 1e-6f;
     const double pi = 3.14159265358979323846;  // Python math.pi
     const float scale = static_cast<float>(2.0 * pi);
@@ -59,20 +65,20 @@ void sine_position_encoding(const uint8_t* feat_mask, int hf, int wf, float* out
             const float y = y_embed[t] / (y_last + eps) * scale;
             const float x = x_embed[t] / (x_last + eps) * scale;
             const float sy = std::sin(y), cy = std::cos(y), sx = std::sin(x), cx = std::cos(x);
-            float* o = out + t * kPosChannels;
-            for (int c = 0; c < kPosFeaturesPerAxis; c += 2) {
-                o[c] = sy;
-                o[c + 1] = cy;
-                o[kPosFeaturesPerAxis + c] = sx;
-                o[kPosFeaturesPerAxis + c + 1] = cx;
+            float* o = out + t * static_cast<size_t>(channels);
+            for (int c = 0; c < per_axis; ++c) {
+                o[c] = (c % 2) ? cy : sy;
+                o[per_axis + c] = (c % 2) ? cx : sx;
             }
         }
     }
 }
 
-std::vector<float> sine_position_encoding(const uint8_t* feat_mask, int hf, int wf) {
-    std::vector<float> out(static_cast<size_t>(hf) * static_cast<size_t>(wf) * kPosChannels);
-    sine_position_encoding(feat_mask, hf, wf, out.data());
+std::vector<float> sine_position_encoding(const uint8_t* feat_mask, int hf, int wf, int channels) {
+    if (hf <= 0 || wf <= 0 || channels <= 0)
+        throw std::invalid_argument("sine_position_encoding: empty mask or non-positive size");
+    std::vector<float> out(static_cast<size_t>(hf) * static_cast<size_t>(wf) * static_cast<size_t>(channels));
+    sine_position_encoding(feat_mask, hf, wf, out.data(), channels);
     return out;
 }
 

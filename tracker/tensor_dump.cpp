@@ -6,8 +6,10 @@
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
+#include <utility>
 
 #include "tracker/exot_network.h"
+#include "tracker/ood_gradient.h"
 
 namespace exot {
 namespace {
@@ -43,7 +45,7 @@ const Tensor need(ExotNetwork& net, const std::string& name) {
 
 }  // namespace
 
-std::vector<DumpTensor> collect_dump(ExotNetwork& net) {
+std::vector<DumpTensor> collect_dump(ExotNetwork& net, const OdinStepView* odin) {
     const ExotConfig& c = net.config();
     const int64_t d = c.hidden_dim, T = c.template_size, S = c.search_size, tf = c.template_feat(),
                   sf = c.search_feat(), tt = net.template_tokens(), st = net.search_tokens(),
@@ -90,6 +92,20 @@ std::vector<DumpTensor> collect_dump(ExotNetwork& net) {
         out.push_back(flat("odin_g", {1, 1}, &g, 1));
         out.push_back(flat("odin_g_logit", {1, 1}, &gl, 1));
         out.push_back(flat("odin_f", {1, w.classes}, ood->f(), w.classes));
+        if (odin && odin->grad) {
+            for (const auto& [name, p] : {std::pair<const char*, const float*>{"odin_grad_batch_feat", odin->grad},
+                                          {"odin_grad_sign_std", odin->sign},
+                                          {"odin_batch_feat_perturbed", odin->x_hat}}) {
+                DumpTensor t = nchw(name, p, sf, sf, d);
+                t.shape = {1, d, sf * sf};
+                out.push_back(std::move(t));
+            }
+            const OodHead& q = *odin->perturbed;
+            const float gq = q.g();
+            out.push_back(flat("odin_h_perturbed", {1, w.classes}, q.h(), w.classes));
+            out.push_back(flat("odin_g_perturbed", {1, 1}, &gq, 1));
+            out.push_back(flat("odin_f_perturbed", {1, w.classes}, q.f(), w.classes));
+        }
     }
     return out;
 }

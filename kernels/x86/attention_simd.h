@@ -1,13 +1,16 @@
 // Fused multi-head attention bodies over a vector-ops struct V (see ops_simd.h), instantiated in
 // attention_avx2.cpp and attention_avx512.cpp.
 //
-// A tile is M = 2 vectors of query rows of one head. Scores are kept transposed, P[s][i] for
-// key s and tile row i, so that:
-//   - Q.K^T needs no packing of K: each K element is broadcast against a vector of M queries
-//     (the tile's Q^T, pre-scaled, is the only thing packed);
+// Tile path (L >= 8): a tile is M = 2 vectors of query rows of one head. Scores are kept
+// transposed, P[s][i] for key s and tile row i, so that:
+//   - Q.K^T broadcasts one K element against a vector of M queries (the tile's Q^T, pre-scaled);
 //   - the softmax over keys is vertical: max and sum are lane-wise vector ops over s;
-//   - P.V broadcasts P[s][i] against rows of V, which are contiguous head_dim slices.
+//   - P.V broadcasts P[s][i] against rows of V, which are head_dim-wide vectors.
+// K and V of each head are first packed once per call (PackedHead) and shared by all tiles.
 // The M x S block lives in per-worker scratch; the L x S matrix is never formed.
+//
+// Row path (L < 8, the decoder's cross-attention): one query row against K and V in place,
+// with dot products along head_dim.
 #pragma once
 
 #include <algorithm>
@@ -151,7 +154,7 @@ inline void weighted_values_all(int rows, const float* p, int64_t ldp, int64_t S
 }
 
 // acc[i*ldacc + c] += sum_s p[s*ldp + i] * v[s*ldv + c] for MR rows and NV full vectors of
-// columns; v is a contiguous, zero-padded copy of a chunk of V, acc a row-major scratch block.
+// columns; v points into the packed, zero-padded V rows, acc is a row-major scratch block.
 template <class V, int MR, int NV>
 inline void accumulate_values(const float* p, int64_t ldp, int64_t n, const float* v, int64_t ldv, float* acc,
                               int64_t ldacc) {

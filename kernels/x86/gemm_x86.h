@@ -41,8 +41,9 @@ struct GemmKernel {
     GemmTileFn run;
 };
 
-// Overrides the driver's blocking for measurements (values <= 0 keep the current one).
-void set_gemm_blocking(int64_t kc, int64_t mc, int64_t nc);
+// Overrides the driver's blocking for measurements (negative values keep the current one;
+// alias_bytes = 0 turns the copy of aliasing A strides off).
+void set_gemm_blocking(int64_t kc, int64_t mc, int64_t nc, int64_t alias_bytes = -1);
 
 GemmKernel gemm_kernel_avx512();   // 14 x 32, needs panels of 32
 GemmKernel gemm_kernel_avx2();     // 6 x 16, any panel width that is a multiple of 16

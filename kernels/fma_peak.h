@@ -1,0 +1,21 @@
+// The machine's fp32 FMA peak, measured rather than looked up: a register-only loop of
+// independent fused multiply-adds per thread (no memory traffic), so the benchmark can state
+// each node's GFLOP/s as a fraction of what this very machine can do, in the same run.
+#pragma once
+
+#include "engine/cpu_features.h"
+
+namespace exot {
+
+// GFLOP/s (2 flops per FMA lane) of `threads` threads running the loop for about `seconds`
+// with the given ISA's widest FMA (Scalar measures the portable loop the compiler emits).
+// Returns 0 if the CPU lacks the ISA.
+double measure_fma_peak_gflops(Isa isa, int threads, double seconds = 0.2);
+
+namespace x86 {
+// Each runs `iters` iterations of a fixed block of independent FMAs and returns the flops done.
+double fma_loop_avx512(long iters);
+double fma_loop_avx2(long iters);
+}  // namespace x86
+
+}  // namespace exot
