@@ -26,7 +26,13 @@ void ThreadPool::run_tasks(int worker) {
     for (;;) {
         const int64_t i = next_.fetch_add(1, std::memory_order_relaxed);
         if (i >= job_n_) break;
-        (*job_)(i, worker);
+        try {
+            (*job_)(i, worker);
+        } catch (...) {
+            std::lock_guard<std::mutex> lk(error_mu_);
+            if (!error_) error_ = std::current_exception();
+            next_.store(job_n_, std::memory_order_relaxed);  // hand out no further tasks
+        }
     }
 }
 
@@ -56,7 +62,10 @@ void ThreadPool::worker_loop(int index) {
 
 void ThreadPool::parallel_for(int64_t n, const std::function<void(int64_t, int)>& fn) {
     if (n <= 0) return;
-    if (workers_.empty() || n == 1) {
+    // One job owns the workers at a time; a concurrent or nested call runs serially instead
+    // of waiting, so two callers can never deadlock or share the job slot.
+    bool idle = false;
+    if (workers_.empty() || n == 1 || !active_.compare_exchange_strong(idle, true, std::memory_order_acquire)) {
         for (int64_t i = 0; i < n; ++i) fn(i, 0);
         return;
     }
@@ -72,6 +81,13 @@ void ThreadPool::parallel_for(int64_t n, const std::function<void(int64_t, int)>
     run_tasks(0);
     while (busy_.load(std::memory_order_acquire) != 0) _mm_pause();
     job_ = nullptr;
+    std::exception_ptr error;
+    {
+        std::lock_guard<std::mutex> lk(error_mu_);
+        error.swap(error_);
+    }
+    active_.store(false, std::memory_order_release);
+    if (error) std::rethrow_exception(error);
 }
 
 namespace {

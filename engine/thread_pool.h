@@ -9,6 +9,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <mutex>
 #include <thread>
@@ -27,8 +28,14 @@ public:
     int size() const { return static_cast<int>(workers_.size()) + 1; }
 
     // fn(task_index, worker_index): worker_index in [0, size()) so callers can keep
-    // per-thread scratch. Returns when every task has finished. Not reentrant.
+    // per-thread scratch. Returns when every task has finished. Safe to call from several
+    // threads at once and from inside a task: while one call owns the workers, any other
+    // call runs all of its tasks on its own thread (worker index 0), so results do not depend
+    // on who got the workers. The first exception thrown by a task stops the handing out of
+    // further tasks and is rethrown here once the running ones have finished.
     void parallel_for(int64_t n, const std::function<void(int64_t, int)>& fn);
+    // True while a parallel_for owns the workers (for tests).
+    bool busy() const { return active_.load(std::memory_order_acquire); }
 
 private:
     void worker_loop(int index);
@@ -42,11 +49,15 @@ private:
     std::atomic<int64_t> next_{0};
     std::atomic<int> busy_{0};
     std::atomic<uint64_t> generation_{0};
+    std::atomic<bool> active_{false};  // a parallel_for owns the workers
+    std::mutex error_mu_;
+    std::exception_ptr error_;         // first exception of the current job
     bool stop_ = false;
 };
 
 // The process-wide pool the kernels use; resized by set_num_threads (default: 1 thread
-// until the program chooses, so library users opt in to threading).
+// until the program chooses, so library users opt in to threading). set_num_threads
+// replaces the pool: call it only while no thread is computing.
 ThreadPool& global_pool();
 void set_num_threads(int threads);
 int num_threads();

@@ -60,7 +60,7 @@ void attention_tile_portable(const AttentionArgs& a, int head, int64_t row0, flo
     float* inv = p + size_t(S) * M;
     const float* q = a.q + row0 * a.ldq + int64_t(head) * hd;
     for (int d = 0; d < hd; ++d)
-        for (int i = 0; i < M; ++i) qt[d * M + i] = i < rows ? q[i * a.ldq + d] * a.scale : 0.0f;
+        for (int i = 0; i < M; ++i) qt[d * M + i] = i < rows ? q[i * a.ldq + d] / a.q_divisor : 0.0f;
 
     float m[M];
     for (int i = 0; i < M; ++i) m[i] = -INFINITY;
@@ -107,7 +107,7 @@ void attention_row_portable(const AttentionArgs& a, int head, int64_t row, float
     float* w = qs + hd;
     const float* q = a.q + row * a.ldq + int64_t(head) * hd;
     float* o = a.out + row * a.ldo + int64_t(head) * hd;
-    for (int d = 0; d < hd; ++d) qs[d] = q[d] * a.scale;
+    for (int d = 0; d < hd; ++d) qs[d] = q[d] / a.q_divisor;
     const float* k = a.k + int64_t(head) * hd;
     float m = -INFINITY;
     for (int64_t s = 0; s < S; ++s) {
@@ -158,6 +158,7 @@ void attention(int64_t L, int64_t S, int heads, int head_dim, const float* q, in
     a.ldv = ldv;
     a.key_bias = key_bias.data();
     a.scale = scale;
+    a.q_divisor = 1.0f / scale;
     a.out = out;
     a.ldo = ldo;
 

@@ -9,7 +9,8 @@ namespace exot {
 // Rows are tokens: q is [L, ldq], k is [S, ldk], v is [S, ldv], out is [L, ldo]; head h uses
 // columns [h*head_dim, (h+1)*head_dim) of each, so q, k and v may be column slices of one
 // packed QKV buffer. For every head and query row:
-//   score[s] = scale * (q_h . k_h[s]), or -inf where key_padding_mask[s] != 0;
+//   score[s] = (q_h / (1 / scale)) . k_h[s] (q divided first, rounded as PyTorch's
+//   q / sqrt(head_dim)), or -inf where key_padding_mask[s] != 0;
 //   out_h = softmax(score) . v_h.
 // A query whose keys are all masked (or S == 0) gets a zero row; PyTorch would give NaN.
 // The mask may be null (no padding). out may be q itself (same rows and ld) but must not

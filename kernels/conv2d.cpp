@@ -1,5 +1,6 @@
 #include "kernels/conv2d.h"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -24,9 +25,9 @@ void check_shape(const Conv2dShape& s, const char* what) {
         throw std::invalid_argument(std::string(what) + ": invalid convolution shape");
 }
 
-Im2colGeometry geometry(const Conv2dShape& s, int H, int W) {
+Im2colGeometry geometry(const Conv2dShape& s, int H, int W, int cblock = 0) {
     return Im2colGeometry{H, W, s.cin, s.kh, s.kw, s.stride, s.pad,
-                          conv_out_size(H, s.kh, s.stride, s.pad), conv_out_size(W, s.kw, s.stride, s.pad)};
+                          conv_out_size(H, s.kh, s.stride, s.pad), conv_out_size(W, s.kw, s.stride, s.pad), cblock};
 }
 
 bool is_pointwise(const Conv2dShape& s) { return s.kh == 1 && s.kw == 1 && s.pad == 0; }
@@ -52,16 +53,21 @@ ConvPath conv_path(const Conv2dShape& s) {
 
 }  // namespace
 
-std::vector<float> conv_weight_matrix(const Conv2dShape& s, const float* w_oihw, const float* scale) {
+std::vector<float> conv_weight_matrix(const Conv2dShape& s, const float* w_oihw, const float* scale, int cblock) {
     const int64_t K = static_cast<int64_t>(s.kh) * s.kw * s.cin;
+    const bool blocked = cblock > 0 && cblock < s.cin;
+    if (blocked && s.cin % cblock != 0) throw std::invalid_argument("conv_weight_matrix: channel block does not divide cin");
     std::vector<float> m(static_cast<size_t>(s.cout * K));
     for (int o = 0; o < s.cout; ++o) {
         const float f = scale ? scale[o] : 1.f;
         for (int ci = 0; ci < s.cin; ++ci)
             for (int ky = 0; ky < s.kh; ++ky)
-                for (int kx = 0; kx < s.kw; ++kx)
-                    m[static_cast<size_t>(o * K + (ky * s.kw + kx) * s.cin + ci)] =
+                for (int kx = 0; kx < s.kw; ++kx) {
+                    const int64_t col = blocked ? ((static_cast<int64_t>(ci / cblock) * s.kh + ky) * s.kw + kx) * cblock + ci % cblock
+                                                : static_cast<int64_t>(ky * s.kw + kx) * s.cin + ci;
+                    m[static_cast<size_t>(o * K + col)] =
                         f * w_oihw[((static_cast<int64_t>(o) * s.cin + ci) * s.kh + ky) * s.kw + kx];
+                }
     }
     return m;
 }
@@ -86,6 +92,84 @@ Conv2dLayer make_conv2d(const Conv2dShape& s, const float* w_oihw, const float* 
     return c;
 }
 
+Conv2dLayer make_conv2d_onednn_order(const Conv2dShape& s, const float* w_oihw, const float* bias_or_null,
+                                     const float* bn_scale_or_null, const float* bn_shift_or_null) {
+    check_shape(s, "make_conv2d_onednn_order");
+    if (!w_oihw) throw std::invalid_argument("make_conv2d_onednn_order: null weights");
+    const int64_t K = static_cast<int64_t>(s.kh) * s.kw * s.cin;
+    Conv2dLayer c;
+    c.s = s;
+    c.cblock = s.kh * s.kw > 1 && s.cin % 16 == 0 ? 16 : 0;
+    c.onednn_blocks = true;
+    std::vector<float> m = conv_weight_matrix(s, w_oihw, nullptr, c.cblock);
+    if (bias_or_null && is_pointwise(s)) {
+        std::vector<float> mb(static_cast<size_t>(s.cout * (K + 1)));
+        for (int o = 0; o < s.cout; ++o) {
+            mb[static_cast<size_t>(o * (K + 1))] = bias_or_null[o];
+            std::copy(m.begin() + o * K, m.begin() + (o + 1) * K, mb.begin() + o * (K + 1) + 1);
+        }
+        c.w = pack_weights(mb.data(), s.cout, K + 1, K + 1);
+        c.bias_row = true;
+    } else {
+        c.w = pack_weights(m.data(), s.cout, K, K);
+        if (bias_or_null) c.bias.assign(bias_or_null, bias_or_null + s.cout);
+    }
+    if (bn_scale_or_null || bn_shift_or_null) {
+        c.bn_scale.assign(static_cast<size_t>(s.cout), 1.f);
+        c.bn_shift.assign(static_cast<size_t>(s.cout), 0.f);
+        if (bn_scale_or_null) c.bn_scale.assign(bn_scale_or_null, bn_scale_or_null + s.cout);
+        if (bn_shift_or_null) c.bn_shift.assign(bn_shift_or_null, bn_shift_or_null + s.cout);
+    }
+    return c;
+}
+
+int onednn_1x1_k_block(int cin, int cout, int Ho, int Wo) {
+    if (cin <= 0 || cout <= 0 || Ho <= 0 || Wo <= 0) throw std::invalid_argument("onednn_1x1_k_block: non-positive size");
+    const int os = Ho * Wo;
+    // The kernel's register blocking over output pixels (only the aliasing rule below uses it).
+    int max_regs = 9, min_regs = 6;
+    if (cout > 128 && cout < 256 && Ho > 10 && Ho < 28) {
+        max_regs = 6;
+        min_regs = 5;
+    }
+    int ur = 1;
+    for (int u = max_regs; u >= min_regs; --u)
+        if ((Ho >= 14 && Ho % u == 0) || (Ho < 14 && os % u == 0)) {
+            ur = u;
+            break;
+        }
+    if (ur == 1) {
+        ur = std::min(max_regs, os);
+        int tail = os % max_regs;
+        for (int u = max_regs; u >= min_regs; --u) {
+            const int t = os % u;
+            if (t > tail || t == 0) {
+                ur = u;
+                tail = t;
+                if (t == 0) break;
+            }
+        }
+    }
+    // Channels per block, by the output height and the number of output channels.
+    int block = (cout <= 256 && Ho > 10 && Ho < 28) ? 80 : (Ho > 10 ? 512 : 256);
+    block = std::min(block, cin);
+    // Fewer channels when the block's input rows would alias in one 64 KiB way of a 16-way L2
+    // more than 7 times.
+    constexpr int kWay = 16384, kMaxHits = 7, kSimd = 16;
+    if (static_cast<int64_t>(os) * block > static_cast<int64_t>(kWay) * kMaxHits) {
+        const int64_t span = static_cast<int64_t>(os) * (block / kSimd), step = kWay / kSimd;
+        for (int start = 0; start < ur; ++start) {
+            int hits = 0;
+            for (int64_t off = start; off < span; off += step) {
+                if (off % os >= ur || ++hits < kMaxHits) continue;
+                block = std::min<int>(block, kSimd * std::max<int64_t>(1, (off + step) / os));
+                break;
+            }
+        }
+    }
+    return block;
+}
+
 size_t conv2d_scratch_floats(const Conv2dLayer& c, int H, int W) {
     const Im2colGeometry g = geometry(c.s, H, W);
     if (conv_path(c.s) != ConvPath::Materialised) return 0;
@@ -96,25 +180,43 @@ void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out
                  bool relu, float* scratch) {
     if (c.w.empty()) throw std::invalid_argument("conv2d_nhwc: layer not initialised");
     if (!in || !out) throw std::invalid_argument("conv2d_nhwc: null input or output");
-    const Im2colGeometry g = geometry(c.s, H, W);
+    const Im2colGeometry g = geometry(c.s, H, W, c.cblock);
     const int64_t M = static_cast<int64_t>(g.Ho) * g.Wo;
     const bool pointwise = is_pointwise(c.s);
+    const bool bn_after = !c.bn_scale.empty();
     GemmEpilogue ep;
     ep.bias = c.bias.empty() ? nullptr : c.bias.data();
     ep.residual = residual;
     ep.ldr = c.s.cout;
     ep.relu = relu;
+    if (bn_after) {
+        ep.post_scale = c.bn_scale.data();
+        ep.post_shift = c.bn_shift.data();
+    }
+    if (c.onednn_blocks)
+        ep.k_block = pointwise ? onednn_1x1_k_block(c.s.cin, c.s.cout, g.Ho, g.Wo)
+                               : (c.cblock > 0 ? static_cast<int64_t>(c.s.kh) * c.s.kw * c.cblock : g.cols());
+    if (c.bias_row) {
+        // Rows [1, pixel's channels] against [bias; weights].
+        ep.k_first = ep.k_block + 1;
+        const GemmRowFill fill = [&](int64_t m0, int64_t rows, float* dst, int64_t ld) {
+            gather_strided_rows(g, in, m0, rows, dst + 1, ld);
+            for (int64_t r = 0; r < rows; ++r) dst[r * ld] = 1.f;
+        };
+        gemm_packed_rows(M, fill, c.w, out, c.s.cout, ep);
+        return;
+    }
     switch (conv_path(c.s)) {
         case ConvPath::Direct:
             gemm_packed(M, in, c.s.cin, c.w, out, c.s.cout, ep);
-            return;
+            break;
         case ConvPath::Generated: {
             const GemmRowFill fill = [&](int64_t m0, int64_t rows, float* dst, int64_t ld) {
                 if (pointwise) gather_strided_rows(g, in, m0, rows, dst, ld);
                 else im2col_rows_nhwc(g, in, m0, rows, dst, ld);
             };
             gemm_packed_rows(M, fill, c.w, out, c.s.cout, ep);
-            return;
+            break;
         }
         case ConvPath::Materialised:
             if (!scratch) throw std::invalid_argument("conv2d_nhwc: this convolution needs scratch");
@@ -125,7 +227,7 @@ void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out
                 im2col_nhwc(g, in, scratch);
                 gemm_packed(M, scratch, g.cols(), c.w, out, c.s.cout, ep);
             }
-            return;
+            break;
     }
 }
 

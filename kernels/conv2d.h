@@ -24,8 +24,10 @@ struct Conv2dShape {
 int conv_out_size(int in, int k, int stride, int pad);
 
 // OIHW weights as the GEMM matrix [cout, kh*kw*cin], columns ordered (ky, kx, ci) like the
-// im2col columns; row o multiplied by scale[o] when scale is given.
-std::vector<float> conv_weight_matrix(const Conv2dShape& s, const float* w_oihw, const float* scale_or_null);
+// im2col columns, or (ci / cblock, ky, kx, ci % cblock) for a channel block cblock (see
+// Im2colGeometry); row o multiplied by scale[o] when scale is given.
+std::vector<float> conv_weight_matrix(const Conv2dShape& s, const float* w_oihw, const float* scale_or_null,
+                                      int cblock = 0);
 
 // A convolution ready to run: weights reordered to [cout, kh*kw*cin] and packed for the active
 // ISA; bias holds the merged bias (empty when there is none).
@@ -33,6 +35,14 @@ struct Conv2dLayer {
     Conv2dShape s;
     PackedMatrix w;
     std::vector<float> bias;
+    // Set by make_conv2d_onednn_order: the K order's channel block, the K blocks follow oneDNN,
+    // and a frozen batch norm applied after the sum (empty: folded into w and bias, or none).
+    int cblock = 0;
+    bool onednn_blocks = false;
+    std::vector<float> bn_scale, bn_shift;
+    // 1x1 with bias in oneDNN's order: the bias is the first row of w (K = cin + 1) and every
+    // A row starts with a 1, so the bias starts the first block's sum as in oneDNN.
+    bool bias_row = false;
 };
 
 // w_oihw: [cout, cin, kh, kw]. A folded frozen BatchNorm (y = conv(x) * scale + shift) is
@@ -40,6 +50,28 @@ struct Conv2dLayer {
 // may be null (scale 1 / shift 0).
 Conv2dLayer make_conv2d(const Conv2dShape& s, const float* w_oihw, const float* bias_or_null,
                         const float* bn_scale_or_null, const float* bn_shift_or_null);
+
+// The same convolution with the rounding of PyTorch's CPU convolutions (oneDNN 2.6, AVX-512,
+// as used by torch 1.13 for these shapes), so that its output equals PyTorch's bit for bit
+// where PyTorch runs oneDNN (measured: every convolution of the search backbone, and of the
+// template backbone up to layer3, whose 8x8 convolutions PyTorch runs through OpenBLAS):
+//   - the batch norm is not folded: y = conv * scale + shift, rounded after the product and
+//     after the sum as FrozenBatchNorm2d does, then + residual (rounded), then relu;
+//   - kxk kernels over cin = 16n sum their products per block of 16 input channels, each
+//     block over (ky, kx, ci) from zero, then add the block sums in channel order;
+//   - 1x1 kernels sum in channel order, in blocks of oneDNN's reduce blocking for the output
+//     size (onednn_1x1_k_block), starting from the bias; the stem (cin = 3) is one sequential sum.
+// Why: the seeded transformer amplifies input differences about 40x, so independent fp32
+// rounding in the backbone (about 1e-6 relative, as large as PyTorch's own) becomes 1e-4 at
+// the box. The cost: the batch norm as a second epilogue step on each finished GEMM tile, and
+// smaller K blocks (more passes over C) than the GEMM would choose.
+Conv2dLayer make_conv2d_onednn_order(const Conv2dShape& s, const float* w_oihw, const float* bias_or_null,
+                                     const float* bn_scale_or_null, const float* bn_shift_or_null);
+
+// oneDNN's reduce (input channel) blocking of its AVX-512 1x1 forward convolution for an
+// output of Ho x Wo pixels: the number of channels summed from zero before being added to the
+// running sum (jit_avx512_common_1x1 init_conf, for up to 8 threads and batch 1).
+int onednn_1x1_k_block(int cin, int cout, int Ho, int Wo);
 
 // Scratch floats conv2d_nhwc needs for an H x W input (0 for 1x1 stride-1 without padding and
 // whenever the im2col rows are generated inside the GEMM).

@@ -9,6 +9,7 @@
 
 #include "engine/thread_pool.h"
 #include "kernels/x86/gemm_x86.h"
+#include "kernels/x86/post_affine_x86.h"
 
 namespace exot {
 
@@ -69,13 +70,10 @@ PackedMatrix pack_weights(const float* w, int64_t N, int64_t K, int64_t ldw) {
     check_dims("pack_weights", 0, N, K);
     if (N > 0 && K > 0 && (w == nullptr || ldw < K))
         throw std::invalid_argument("pack_weights: null weights or ldw < K");
+    // Serial on purpose: packing happens once at load, and callers may load layers from
+    // inside their own pool tasks (the pool is not reentrant).
     PackedMatrix m(K, N, active_isa());
-    if (!m.empty()) {
-        const int64_t panels = m.num_panels();
-        parallel_range(panels, 1, [&](int64_t b, int64_t e) {
-            pack_panels(m.panel(0), w, K, N, ldw, true, m.panel_width(), b, e);
-        });
-    }
+    if (!m.empty()) pack_panels(m.panel(0), w, K, N, ldw, true, m.panel_width(), 0, m.num_panels());
     return m;
 }
 
@@ -84,12 +82,7 @@ PackedMatrix pack_weights_kn(const float* b, int64_t K, int64_t N, int64_t ldb) 
     if (N > 0 && K > 0 && (b == nullptr || ldb < N))
         throw std::invalid_argument("pack_weights_kn: null matrix or ldb < N");
     PackedMatrix m(K, N, active_isa());
-    if (!m.empty()) {
-        const int64_t panels = m.num_panels();
-        parallel_range(panels, 1, [&](int64_t bg, int64_t e) {
-            pack_panels(m.panel(0), b, K, N, ldb, false, m.panel_width(), bg, e);
-        });
-    }
+    if (!m.empty()) pack_panels(m.panel(0), b, K, N, ldb, false, m.panel_width(), 0, m.num_panels());
     return m;
 }
 
@@ -136,7 +129,7 @@ struct Blocking {
     int64_t kc = 256;
     int64_t mc = 168;
     int64_t nc = 512;
-    int64_t alias_bytes = 2048;   // row strides that are multiples of this are copied (0: never)
+    int64_t alias_bytes = 4096;   // row strides that are multiples of this are copied (0: never)
 };
 Blocking g_blocking;
 
@@ -166,8 +159,10 @@ GemmKernel pick_kernel(const BView& b) {
     return scalar_kernel();
 }
 
-// Rows of A whose stride is a multiple of 2 KiB fall into one or two L1 sets, and the 14 rows
-// of a tile then evict each other. Such blocks are first copied to a buffer with a padded stride.
+// Rows of A whose stride is a multiple of 4 KiB fall into one L1 set, and the 14 rows
+// of a tile then evict each other (measured: 100 instead of 170 GFLOP/s at K = 1024). Such
+// blocks are first copied to a buffer with a padded stride. (At 2 KiB the copy costs more than
+// it saves.)
 bool stride_aliases(int64_t lda) {
     return g_blocking.alias_bytes > 0 && (lda * static_cast<int64_t>(sizeof(float))) % g_blocking.alias_bytes == 0;
 }
@@ -220,6 +215,41 @@ Grid make_grid(int64_t M, int64_t N, int mr, int width, int threads, bool rows_f
     return g;
 }
 
+// The epilogue's post_scale/post_shift (if any) + residual, relu on one finished tile while it
+// is in L1. Each operation is rounded on its own, like separate PyTorch ops (the portable loop: this
+// file is built without FMA, so the compiler cannot fuse the multiply and the add).
+template <bool kResidual, bool kRelu>
+void post_affine_rows(int mr, int nr, float* c, int64_t ldc, const float* __restrict sc, const float* __restrict sh,
+                      const float* res, int64_t ldr) {
+    for (int r = 0; r < mr; ++r) {
+        float* __restrict cr = c + r * ldc;
+        const float* __restrict rr = kResidual ? res + r * ldr : nullptr;
+        for (int j = 0; j < nr; ++j) {
+            float v = cr[j];
+            if (sc) {
+                v = v * sc[j];
+                v = v + sh[j];
+            }
+            if (kResidual) v = v + rr[j];
+            if (kRelu) v = v > 0.f ? v : 0.f;
+            cr[j] = v;
+        }
+    }
+}
+
+void post_affine(const GemmEpilogue& ep, const GemmTile& t, int64_t m0, int64_t n0) {
+    const float* sc = ep.post_scale ? ep.post_scale + n0 : nullptr;
+    const float* sh = ep.post_shift ? ep.post_shift + n0 : nullptr;
+    const float* res = ep.residual ? ep.residual + m0 * ep.ldr + n0 : nullptr;
+    const Isa isa = active_isa();
+    if (isa == Isa::Avx512) return gemm_detail::post_affine_tile_avx512(t.mr, t.nr, t.c, t.ldc, sc, sh, res, ep.ldr, ep.relu);
+    if (isa == Isa::Avx2) return gemm_detail::post_affine_tile_avx2(t.mr, t.nr, t.c, t.ldc, sc, sh, res, ep.ldr, ep.relu);
+    if (res && ep.relu) post_affine_rows<true, true>(t.mr, t.nr, t.c, t.ldc, sc, sh, res, ep.ldr);
+    else if (res) post_affine_rows<true, false>(t.mr, t.nr, t.c, t.ldc, sc, sh, res, ep.ldr);
+    else if (ep.relu) post_affine_rows<false, true>(t.mr, t.nr, t.c, t.ldc, sc, sh, res, ep.ldr);
+    else post_affine_rows<false, false>(t.mr, t.nr, t.c, t.ldc, sc, sh, res, ep.ldr);
+}
+
 void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t task) {
     const int mr = kern.mr;
     const int width = p.B.width;
@@ -230,9 +260,14 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
     if (t0 >= t1 || j0 >= j1) return;
     const int64_t m0 = t0 * mr, rows = std::min<int64_t>(p.M, t1 * mr) - m0;
 
-    // K blocks of equal length (a short last block would pay the C reload for little work).
-    const int64_t nkb = (K + g_blocking.kc - 1) / g_blocking.kc;
-    const int64_t kc_max = (K + nkb - 1) / nkb;
+    // K blocks of equal length (a short last block would pay the C reload for little work),
+    // unless the caller fixed them to reproduce a reference's rounding (ep.k_block).
+    const bool fixed_blocks = p.ep.k_block > 0;
+    const int64_t kc_pref = fixed_blocks ? std::min(p.ep.k_block, K) : g_blocking.kc;
+    const int64_t nkb_pref = (K + kc_pref - 1) / kc_pref;
+    const int64_t kc_max = fixed_blocks ? kc_pref : (K + nkb_pref - 1) / nkb_pref;
+    const int64_t kc_first = fixed_blocks && p.ep.k_first > 0 ? std::min(p.ep.k_first, K) : kc_max;
+    const int64_t nkb = 1 + (K - kc_first + kc_max - 1) / kc_max;
 
     // Where row m, column k of A is read: a_base[(m - m0) * a_ld + k - a_k0]. Generated rows are
     // filled once for all of K; aliasing strides are copied one K block at a time.
@@ -248,7 +283,7 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
         (*p.fill)(m0, rows, buf, a_ld);
         a_base = buf;
     } else if (stage == Stage::Copy) {
-        a_ld = padded_stride(kc_max);
+        a_ld = padded_stride(std::max(kc_max, kc_first));
         buf = a_stage_buffer(static_cast<size_t>(rows * a_ld));
         a_base = buf;
     }
@@ -259,9 +294,11 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
     t.lda = a_ld;
     t.alpha = p.alpha;
     t.ldr = p.ep.ldr;
+    t.in_order = p.ep.k_block > 0;
+    const bool post = p.ep.post_scale != nullptr || p.ep.residual_after_sum;
     for (int64_t kb = 0; kb < nkb; ++kb) {
-        const int64_t k0 = kb * kc_max;
-        const int64_t kc = std::min<int64_t>(kc_max, K - k0);
+        const int64_t k0 = kb == 0 ? 0 : kc_first + (kb - 1) * kc_max;
+        const int64_t kc = kb == 0 ? kc_first : std::min<int64_t>(kc_max, K - k0);
         const bool first = kb == 0, last = kb == nkb - 1;
         int64_t a_k = k0;
         if (stage == Stage::Copy) {
@@ -272,7 +309,7 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
         t.kc = kc;
         t.load_c = first ? p.beta != 0.f : true;
         t.beta = first ? p.beta : 1.f;
-        t.relu = last && p.ep.relu;
+        t.relu = last && p.ep.relu && !post;
         for (int64_t j = j0; j < j1; ++j) {
             const int64_t n0 = j * width;
             t.b = p.B.data + j * K * width + k0 * width;
@@ -283,8 +320,9 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
                 t.mr = static_cast<int>(std::min<int64_t>(mr, p.M - mi));
                 t.a = a_base + (mi - m0) * a_ld + a_k;
                 t.c = p.C + mi * p.ldc + n0;
-                t.residual = first && p.ep.residual ? p.ep.residual + mi * p.ep.ldr + n0 : nullptr;
+                t.residual = first && p.ep.residual && !post ? p.ep.residual + mi * p.ep.ldr + n0 : nullptr;
                 kern.run(t);
+                if (last && post) post_affine(p.ep, t, mi, n0);
             }
         }
     }
@@ -299,6 +337,10 @@ void run_empty_k(const Problem& p) {
         for (int64_t n = 0; n < N; ++n) {
             float v = p.beta != 0.f ? p.beta * c[n] : 0.f;
             if (p.ep.bias) v += p.ep.bias[n];
+            if (p.ep.post_scale) {
+                v = v * p.ep.post_scale[n];
+                v = v + p.ep.post_shift[n];
+            }
             if (p.ep.residual) v += p.ep.residual[m * p.ep.ldr + n];
             if (p.ep.relu) v = std::max(v, 0.f);
             c[n] = v;
@@ -313,11 +355,12 @@ void run_problem(const Problem& p, bool allow_threads) {
         return;
     }
     const GemmKernel kern = pick_kernel(p.B);
-    // Below ~2^17 multiply-adds a hand-off to the other thread costs about as much as the work.
+    // Below ~2^18 multiply-adds (about 1.5 us on one AVX-512 core) a hand-off to the other
+    // thread costs about as much as it saves.
     const double macs = static_cast<double>(p.M) * static_cast<double>(p.B.N) * static_cast<double>(p.B.K);
     ThreadPool* pool = nullptr;
     int threads = 1;
-    if (allow_threads && macs >= 131072.0) {
+    if (allow_threads && macs >= 262144.0) {
         pool = &global_pool();
         threads = pool->size();
     }
@@ -335,6 +378,10 @@ void check_packed_args(int64_t M, const PackedMatrix& B, float* C, int64_t ldc, 
     if (M == 0 || B.n() == 0) return;
     if (!C || ldc < B.n()) throw std::invalid_argument("gemm_packed: null C or ldc < N");
     if (ep.residual && ep.ldr < B.n()) throw std::invalid_argument("gemm_packed: residual ldr < N");
+    if ((ep.post_scale == nullptr) != (ep.post_shift == nullptr))
+        throw std::invalid_argument("gemm_packed: post_scale and post_shift go together");
+    if ((ep.post_scale || ep.residual_after_sum) && ep.residual && ep.residual == C)
+        throw std::invalid_argument("gemm_packed: with post_scale or residual_after_sum the residual may not be C");
 }
 
 void packed_impl(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,

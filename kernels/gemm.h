@@ -17,12 +17,31 @@
 
 namespace exot {
 
-// Applied to the product in this order: + bias[n], + residual[m*ldr + n], relu.
+// Applied to the product in this order: + bias[n], + residual[m*ldr + n], relu (with
+// post_scale: + bias, * post_scale, + post_shift, + residual, relu). The bias joins the first
+// K block's sum, and so does the residual unless post_scale or residual_after_sum is set.
 struct GemmEpilogue {
     const float* bias = nullptr;      // [N] or null
-    const float* residual = nullptr;  // [M, ldr] or null; may be C itself (same pointer, ldr == ldc)
+    const float* residual = nullptr;  // [M, ldr] or null; may be C itself (same pointer, ldr == ldc) unless post_scale or residual_after_sum
     int64_t ldr = 0;
     bool relu = false;
+    // > 0: K is summed in consecutive blocks of exactly this many products (the last one
+    // shorter), each block from zero and then added to the running sum, with bias and residual
+    // joining the first block. This fixes the rounding to that of a reference implementation
+    // with the same blocking (PyTorch's oneDNN convolutions, see conv2d.h); 0 lets the driver
+    // choose its own K blocks for speed.
+    int64_t k_block = 0;
+    // With k_block: the first block's length when it differs (> 0), e.g. one longer when A's
+    // first column is all ones and B's first row the bias, so that the bias starts the sum.
+    int64_t k_first = 0;
+    // [N] each or null (both or neither): after the whole sum and the bias, v = v * post_scale[n],
+    // then + post_shift[n], each rounded on its own (a batch norm applied after the convolution,
+    // as PyTorch does); residual and relu then follow this instead of joining the first block.
+    const float* post_scale = nullptr;
+    const float* post_shift = nullptr;
+    // The residual (and relu) after the whole sum and bias rather than with the first K block:
+    // PyTorch's x + linear(x) rounds the finished product before adding x.
+    bool residual_after_sum = false;
 };
 
 // The B operand (K x N) packed into column panels of panel_width() floats: panel j holds

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <stdexcept>
 
 #include "engine/thread_pool.h"
 
@@ -37,12 +38,38 @@ void im2col_pixel(const Im2colGeometry& g, const float* in, int oy, int ox, floa
     }
 }
 
+// The same row in the channel-blocked order (ci/cb, ky, kx, ci%cb).
+void im2col_pixel_blocked(const Im2colGeometry& g, const float* in, int oy, int ox, float* row) {
+    const int cb = g.cblock, taps = g.kh * g.kw, blocks = g.cin / g.cblock;
+    const size_t bytes = static_cast<size_t>(cb) * sizeof(float);
+    for (int ky = 0; ky < g.kh; ++ky) {
+        const int iy = oy * g.stride - g.pad + ky;
+        for (int kx = 0; kx < g.kw; ++kx) {
+            const int ix = ox * g.stride - g.pad + kx;
+            float* d = row + static_cast<int64_t>(ky * g.kw + kx) * cb;
+            if (iy < 0 || iy >= g.H || ix < 0 || ix >= g.W) {
+                for (int b = 0; b < blocks; ++b) std::memset(d + static_cast<int64_t>(b) * taps * cb, 0, bytes);
+                continue;
+            }
+            const float* s = in + (static_cast<int64_t>(iy) * g.W + ix) * g.cin;
+            if (cb == 16) {   // oneDNN's block: a constant-size copy the compiler inlines
+                for (int b = 0; b < blocks; ++b) std::memcpy(d + static_cast<int64_t>(b) * taps * 16, s + b * 16, 64);
+            } else {
+                for (int b = 0; b < blocks; ++b) std::memcpy(d + static_cast<int64_t>(b) * taps * cb, s + b * cb, bytes);
+            }
+        }
+    }
+}
+
 }  // namespace
 
 void im2col_rows_nhwc(const Im2colGeometry& g, const float* in, int64_t p0, int64_t count, float* dst, int64_t ld) {
     int oy = static_cast<int>(p0 / g.Wo), ox = static_cast<int>(p0 % g.Wo);
+    const bool blocked = g.blocked();
+    if (blocked && g.cin % g.cblock != 0) throw std::invalid_argument("im2col: channel block does not divide cin");
     for (int64_t i = 0; i < count; ++i) {
-        im2col_pixel(g, in, oy, ox, dst + i * ld);
+        if (blocked) im2col_pixel_blocked(g, in, oy, ox, dst + i * ld);
+        else im2col_pixel(g, in, oy, ox, dst + i * ld);
         if (++ox == g.Wo) {
             ox = 0;
             ++oy;
@@ -58,6 +85,7 @@ void im2col_nhwc(const Im2colGeometry& g, const float* in, float* cols) {
 }
 
 void col2im_nhwc(const Im2colGeometry& g, const float* cols, float* dx) {
+    if (g.blocked()) throw std::invalid_argument("col2im_nhwc: the channel-blocked column order is not supported");
     const int64_t K = g.cols();
     const int cin = g.cin;
     parallel_range(g.H, min_rows(static_cast<int64_t>(g.W) * cin * g.kh * g.kw / std::max(1, g.stride * g.stride)),

@@ -13,10 +13,15 @@ struct Im2colGeometry {
     int H, W, cin;        // input extent
     int kh, kw, stride, pad;
     int Ho, Wo;           // output extent
+    // Channel block of the column order: 0 (or cin) gives (ky, kx, ci); a divisor cb of cin
+    // gives (ci / cb, ky, kx, ci % cb), the order in which oneDNN's blocked convolutions sum.
+    int cblock = 0;
     int64_t cols() const { return static_cast<int64_t>(kh) * kw * cin; }
+    bool blocked() const { return cblock > 0 && cblock < cin; }
 };
 
-// cols[(oy*Wo + ox) * cols() + (ky*kw + kx)*cin + ci] = in[iy, ix, ci] or 0 outside.
+// cols[(oy*Wo + ox) * cols() + (ky*kw + kx)*cin + ci] = in[iy, ix, ci] or 0 outside; with a
+// channel block cb: column ((ci/cb * kh + ky)*kw + kx)*cb + ci%cb instead.
 // Parallel over output rows on global_pool().
 void im2col_nhwc(const Im2colGeometry& g, const float* in, float* cols);
 
@@ -25,8 +30,8 @@ void im2col_nhwc(const Im2colGeometry& g, const float* in, float* cols);
 void im2col_rows_nhwc(const Im2colGeometry& g, const float* in, int64_t p0, int64_t count, float* dst, int64_t ld);
 
 // The adjoint: dx[iy, ix, ci] = sum of every column entry that im2col would have read from
-// (iy, ix, ci). dx is overwritten. Parallel over input rows (each thread owns its rows, so the
-// accumulation needs no atomics).
+// (iy, ix, ci); the (ky, kx, ci) column order only. dx is overwritten. Parallel over input rows
+// (each thread owns its rows, so the accumulation needs no atomics).
 void col2im_nhwc(const Im2colGeometry& g, const float* cols, float* dx);
 
 // Rows of a strided 1x1 convolution: dst[(oy*Wo + ox) * cin + ci] = in[oy*s, ox*s, ci].

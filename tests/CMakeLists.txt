@@ -60,3 +60,32 @@ find_library(OPENCV_IMGPROC_LIB opencv_imgproc REQUIRED)
 target_include_directories(test_resize PRIVATE ${OPENCV_INCLUDE})
 target_link_libraries(test_resize PRIVATE ${OPENCV_IMGPROC_LIB} ${OPENCV_CORE_LIB})
 target_compile_definitions(test_resize PRIVATE EXOT_HAVE_OPENCV=1)
+
+# Frame sources, video output and the CLI's video paths are checked against OpenCV itself:
+# test videos are written with cv::VideoWriter when the build has OpenCV videoio.
+foreach(name test_frame_source test_track_cli test_visualize)
+  if(NOT TARGET ${name})
+    continue()
+  endif()
+  target_include_directories(${name} PRIVATE ${OPENCV_INCLUDE})
+  target_link_libraries(${name} PRIVATE ${OPENCV_IMGPROC_LIB} ${OPENCV_CORE_LIB})
+  if(EXOT_HAVE_VIDEOIO)
+    target_link_libraries(${name} PRIVATE ${OPENCV_VIDEOIO_LIB})
+    target_compile_definitions(${name} PRIVATE EXOT_TEST_VIDEOIO=1)
+  endif()
+endforeach()
+
+# The installed package: `cmake --install` into a temporary prefix, then examples/ built out of
+# tree with find_package(ExotEngine) and run on data/demo_clip with the tiny model.
+add_test(NAME install_package
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}
+          ${EXOT_TESTDATA}/tiny.exot)
+set_tests_properties(install_package PROPERTIES FIXTURES_REQUIRED tiny TIMEOUT 300)
+
+# The static binary really is static and still tracks (only in an -DEXOT_STATIC=ON build).
+if(EXOT_STATIC)
+  add_test(NAME static_binary
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_static_binary.sh $<TARGET_FILE:exot> ${EXOT_TESTDATA}/tiny.exot
+            ${CMAKE_SOURCE_DIR}/data/demo_clip)
+  set_tests_properties(static_binary PROPERTIES FIXTURES_REQUIRED tiny TIMEOUT 300)
+endif()

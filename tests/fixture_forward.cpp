@@ -1,6 +1,6 @@
 // The forward pass equals the upstream PyTorch EXOT on frame 1 of clip_a, tensor by tensor:
 // max |ours - ref| <= 1e-4 * max |ref| for every tensor of reference/tensors.tsv we produce,
-// end to end, except the corner head's tensors (see kAmplified) which are held to 1e-4 stage by
+// end to end, except the corner head's tensors and the confidence logit (see kAmplified), held to 1e-4 stage by
 // stage in the second test case.
 //
 // Why: the seeded transformer amplifies input differences about 40x (measured: the backbone's
@@ -69,7 +69,8 @@ TEST_CASE("frame-1 tensors match the reference") {
         }
     }
     const std::set<std::string> kAmplified = {"corner_opt_feat", "corner_score_tl", "corner_score_br",
-                                              "corner_prob_tl", "corner_prob_br", "corner_coords_px", "pred_boxes"};
+                                              "corner_prob_tl", "corner_prob_br", "corner_coords_px", "pred_boxes",
+                                              "cls_logit"};  // a logit near 0: |ref| = 0.044
     int compared = 0;
     for (const DumpTensor& t : collect_dump(tracker.network())) {
         auto it = ref_shapes.find(t.name);

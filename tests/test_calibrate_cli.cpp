@@ -4,8 +4,14 @@
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
+// stb's own code trips the project's warning flags; they stay on for everything else.
 #define STB_IMAGE_WRITE_IMPLEMENTATION
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+#pragma GCC diagnostic ignored "-Wsign-compare"
+#pragma GCC diagnostic ignored "-Wunused-parameter"
 #include <stb_image_write.h>
+#pragma GCC diagnostic pop
 #include <unistd.h>
 
 #include <cmath>
@@ -29,10 +35,7 @@ bool visible_frame(int i) { return i < 30 || i >= 36; }  // frames 30..35: the o
 int object_x(int i) { return 20 + 2 * i; }
 int object_y(int i) { return 40 + (i % 7); }
 
-const std::string& work_dir() {
-    static const std::string d = exot_test::testdata_dir() + "/calibrate_cli_" + std::to_string(::getpid());
-    return d;
-}
+std::string work_dir() { return exot_test::testdata_dir() + "/calibrate_cli_" + std::to_string(::getpid()); }
 
 struct Cleanup {
     ~Cleanup() { fs::remove_all(work_dir()); }

@@ -161,6 +161,28 @@ TEST_CASE("upstream TNR at 95% TPR of its in set") {
     CHECK(e.tp.empty());
 }
 
+TEST_CASE("upstream metric on 20 frames: frame order changes the area") {
+    // Frames (P = present, A = absent):
+    //  .31P .77P .12A .95P .48A .66P .05A .81P .29P .58A .91P .14A .73P .37P .62P .88P .21A .54P .69P .43A
+    // in = absent = [.12 .48 .05 .58 .14 .21 .43], out = present = [.31 .77 .95 .66 .81 .29 .91 .73 .37
+    // .62 .88 .54 .69]. Walk (tp 7, fp 13): .31 < .12? no -> tp 6; .31 < .48 -> fp 12; then .77
+    // is >= every remaining in score -> tp 5, 4, 3, 2, 1, 0; then fp 11 .. 0. n = 1 ->
+    // neg_threshold = out[0] = .31. tp/7 closest to .95 at j = 0 -> TNR = 1 - 13/13 = 0.
+    // Area: tpr drops by 1/7 six times while 1 - fpr = 1 - 12/13 = 1/13 -> 6/91 (= 0.0659...;
+    // numpy: 0.06593406593406588, summed over 22 terms in its 8-accumulator order).
+    // Sorted, it would be P(absent > present) = (3 + 4 + 3) / 91; ours is 81/91.
+    const std::vector<double> present = {.31, .77, .95, .66, .81, .29, .91, .73, .37, .62, .88, .54, .69};
+    const std::vector<double> absent = {.12, .48, .05, .58, .14, .21, .43};
+    const UpstreamOodMetrics m = upstream_fpr_auroc(present, absent);
+    CHECK(m.tp == std::vector<long>{7, 6, 6, 5, 4, 3, 2, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0});
+    CHECK(m.fp == std::vector<long>{13, 13, 12, 12, 12, 12, 12, 12, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0});
+    CHECK(m.neg_threshold == .31);
+    CHECK(m.tnr == 0.0);
+    CHECK(m.auroc == 0.06593406593406588);
+    CHECK(upstream_fpr_auroc(present, absent, true).auroc == doctest::Approx(10.0 / 91).epsilon(1e-14));
+    CHECK(auroc(present, absent) == doctest::Approx(81.0 / 91).epsilon(1e-15));
+}
+
 TEST_CASE("numpy_sum follows numpy's pairwise order") {
     // Fewer than 8 terms: left to right. 1e16 + 1 rounds back to 1e16 (spacing 2, tie to even).
     const double few[3] = {1e16, 1, 1};

@@ -242,6 +242,34 @@ TEST_CASE("gemm_packed_rows (rows generated on demand) equals gemm_packed on the
     }
 }
 
+TEST_CASE("A row strides of 4 KiB multiples (copied to a padded buffer first)") {
+    IsaGuard guard;
+    struct Case { int64_t M, N, K, lda; };
+    const Case cases[] = {{37, 45, 700, 1024}, {29, 64, 1024, 1024}, {15, 33, 300, 2048}, {1, 40, 100, 1024}};
+    for (Isa isa : isas_on_this_cpu()) {
+        REQUIRE(set_isa_limit(isa));
+        for (int threads : {1, 2}) {
+            set_num_threads(threads);
+            for (const Case& c : cases) {
+                const auto A = random_vec(static_cast<size_t>(c.M * c.lda), 51);
+                const auto Wt = random_vec(static_cast<size_t>(c.N * c.K), 52);
+                const auto res = random_vec(static_cast<size_t>(c.M * c.N), 53);
+                const PackedMatrix P = pack_weights(Wt.data(), c.N, c.K, c.K);
+                std::vector<float> R(static_cast<size_t>(c.M * c.N));
+                gemm_reference(c.M, c.N, c.K, A.data(), c.lda, Wt.data(), c.K, true, R.data(), c.N);
+                for (size_t i = 0; i < R.size(); ++i) R[i] += res[i];
+                GemmEpilogue ep;
+                ep.residual = res.data();
+                ep.ldr = c.N;
+                std::vector<float> C(R.size(), std::nanf(""));
+                gemm_packed(c.M, A.data(), c.lda, P, C.data(), c.N, ep);
+                expect_close(C.data(), R.data(), c.M, c.N, c.N, c.K,
+                             isa_label(isa, threads) + " lda=" + std::to_string(c.lda) + " K=" + std::to_string(c.K));
+            }
+        }
+    }
+}
+
 TEST_CASE("pack_weights and pack_weights_kn describe the same B") {
     IsaGuard guard;
     for (Isa isa : isas_on_this_cpu()) {

@@ -174,3 +174,43 @@ TEST_CASE("config errors") {
     b[cfg_off + 3] ^= 0x20;  // without fixing the checksum
     CHECK(contains(load_error(b), "config checksum mismatch"));
 }
+
+TEST_CASE("a buffer in memory reads like the file") {
+    const std::vector<uint8_t> b = read_bytes(tiny());
+    const WeightsFile mapped(tiny());
+    const WeightsFile copy(b.data(), b.size(), "in-memory");
+    REQUIRE(copy.tensors().size() == mapped.tensors().size());
+    for (size_t i = 0; i < copy.tensors().size(); ++i) {
+        const TensorInfo &a = copy.tensors()[i], &m = mapped.tensors()[i];
+        CHECK(a.name == m.name);
+        CHECK(reinterpret_cast<uintptr_t>(a.data) % 64 == 0);
+        CHECK(std::memcmp(a.data, m.data, a.nbytes) == 0);
+    }
+    CHECK(copy.config().items() == mapped.config().items());
+    // The copy is private: the caller's buffer may go away.
+    std::vector<uint8_t> tmp = b;
+    const WeightsFile own(tmp.data(), tmp.size(), "temporary");
+    tmp.assign(tmp.size(), 0);
+    CHECK(crc32(own.tensors()[0].data, own.tensors()[0].nbytes) == own.tensors()[0].crc32);
+    CHECK_THROWS_WITH_AS(WeightsFile(b.data(), 0, "nothing"), "nothing: file is empty", WeightsError);
+    CHECK_THROWS_WITH_AS(WeightsFile(b.data(), 100, "short"), doctest::Contains("short: truncated"), WeightsError);
+}
+
+TEST_CASE("names and config text with control characters keep messages on one line") {
+    std::vector<uint8_t> b = read_bytes(tiny());
+    b[entry(b, 2) + 3] = '\n';  // a tensor name with a line break
+    fix_table_crc(b);
+    CHECK(contains(load_error(b), "tensor #2: name has a control character"));
+
+    b = read_bytes(tiny());
+    const size_t cfg_off = get<uint64_t>(b, 24), cfg_size = get<uint64_t>(b, 32);
+    std::string text(reinterpret_cast<const char*>(b.data() + cfg_off), cfg_size);
+    const size_t p = text.find("num_heads = 4");
+    REQUIRE(p != std::string::npos);
+    text[p + 12] = '\x1b';  // "num_heads = <ESC>": not an integer, and a terminal escape
+    std::memcpy(b.data() + cfg_off, text.data(), cfg_size);
+    put<uint32_t>(b, 72, crc32(b.data() + cfg_off, cfg_size));
+    const std::string m = load_error(b);
+    CHECK(contains(m, "config key 'num_heads' is not an integer: '\\x1b'"));
+    CHECK(m.find('\x1b') == std::string::npos);
+}

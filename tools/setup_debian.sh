@@ -8,8 +8,10 @@ PACKAGES=(
   libopenblas-dev                            # baseline GEMM path of the benchmark, and tests
   libstb-dev                                 # stb_image: PNG/JPEG decoding
   doctest-dev                                # unit tests
-  libopencv-core-dev libopencv-imgproc-dev   # tests only: our resize is checked against OpenCV's
+  libopencv-core-dev libopencv-imgproc-dev   # tests: our resize is checked against OpenCV's
+  libopencv-videoio-dev                      # dynamic build: video files, cameras, --visualize OUT.mp4
   python3-torch python3-numpy                # tools/convert_weights.py and test fixtures (/usr/bin/python3)
+  clang libclang-rt-14-dev llvm              # tools/run_fuzzers.sh: libFuzzer, sanitizer runtimes, llvm-symbolizer
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

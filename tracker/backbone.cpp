@@ -11,7 +11,8 @@ const Conv2dLayer* conv_bn(const WeightsFile& f, LayerStore& st, const std::stri
     const Conv2dShape s{cin, cout, k, k, stride, pad};
     const float* w = tensor_f32(f, conv + ".weight", int64_t(cout) * cin * k * k);
     const FoldedBatchNorm b = fold_batch_norm(f, bn);
-    return st.add(make_conv2d(s, w, nullptr, b.scale.data(), b.shift.data()));
+    // PyTorch's rounding, not the folded one: see make_conv2d_onednn_order.
+    return st.add(make_conv2d_onednn_order(s, w, nullptr, b.scale.data(), b.shift.data()));
 }
 
 }  // namespace
@@ -40,8 +41,9 @@ Backbone load_backbone(const WeightsFile& f, const ExotConfig& cfg, LayerStore& 
         b.layers.push_back(std::move(blocks));
     }
     const Conv2dShape ps{inplanes, cfg.hidden_dim, 1, 1, 1, 0};
-    b.projection = st.add(make_conv2d(ps, tensor_f32(f, "bottleneck.weight", int64_t(cfg.hidden_dim) * inplanes),
-                                      tensor_f32(f, "bottleneck.bias", cfg.hidden_dim), nullptr, nullptr));
+    b.projection = st.add(make_conv2d_onednn_order(
+        ps, tensor_f32(f, "bottleneck.weight", int64_t(cfg.hidden_dim) * inplanes),
+        tensor_f32(f, "bottleneck.bias", cfg.hidden_dim), nullptr, nullptr));
     return b;
 }
 

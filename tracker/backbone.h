@@ -1,7 +1,8 @@
 // The ResNet backbone (bottleneck blocks, torchvision v1.5: stride in the 3x3 conv) from the
-// stem to layer3 (stride 16), with every frozen batch norm folded into its convolution, and
-// the 1x1 "bottleneck" projection to the transformer width. Weights are prepared once and
-// shared by the template and search graphs.
+// stem to layer3 (stride 16), each frozen batch norm applied after its convolution and every
+// sum in PyTorch's (oneDNN's) order, so the features equal PyTorch's bit for bit (see
+// make_conv2d_onednn_order), and the 1x1 "bottleneck" projection to the transformer width.
+// Weights are prepared once and shared by the template and search graphs.
 #pragma once
 
 #include <string>

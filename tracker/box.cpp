@@ -51,4 +51,9 @@ Box clip_box(const Box& box, int frame_h, int frame_w, double margin) {
     return Box{x1, y1, w, h};
 }
 
+void center_offset(const Box& box, int frame_w, int frame_h, double* dx, double* dy) {
+    *dx = (box.x + 0.5 * box.w) - 0.5 * frame_w;
+    *dy = (box.y + 0.5 * box.h) - 0.5 * frame_h;
+}
+
 }  // namespace exot

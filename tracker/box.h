@@ -24,4 +24,8 @@ Box map_box_back(const float pred_cxcywh[4], const Box& state, double resize_fac
 // coordinate resolves to the bound instead of propagating.
 Box clip_box(const Box& box, int frame_h, int frame_w, double margin = 10.0);
 
+// The box's centre minus the frame's centre, in pixels (+x right, +y down): what a robot
+// steers on to keep the target in the middle of the view.
+void center_offset(const Box& box, int frame_w, int frame_h, double* dx, double* dy);
+
 }  // namespace exot

@@ -7,5 +7,6 @@ int cmd_info(int argc, char** argv);
 int cmd_track(int argc, char** argv);
 int cmd_bench(int argc, char** argv);  // bench/bench.cpp
 int cmd_calibrate(int argc, char** argv);
+int cmd_eval(int argc, char** argv);
 
 }  // namespace exot

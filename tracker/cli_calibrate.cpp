@@ -47,7 +47,7 @@ const std::vector<double> kDefaultEpsilons = {0.0025, 0.005, 0.01, 0.02, 0.04, 0
 std::string fmt(double v, const char* f = "%.4f") {
     if (std::isnan(v)) return "n/a";
     char buf[64];
-    std::snprintf(buf, sizeof buf, f, v);
+    std::snprintf(buf, sizeof buf, f, v + 0.0);  // + 0.0: no "-0.0000" for a negative zero
     return buf;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -16,9 +17,11 @@ constexpr long long kMaxCropSize = 1 << 17;
 // Keeps every corner computation far inside int range.
 constexpr double kMaxCoordinate = 1 << 28;
 
+// %g, not std::to_string's fixed 6 decimals, which shows a 1e-300 wide box as 0.000000.
 std::string box_str(const Box& b) {
-    return "(" + std::to_string(b.x) + ", " + std::to_string(b.y) + ", " + std::to_string(b.w) + ", " +
-           std::to_string(b.h) + ")";
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "(%.6g, %.6g, %.6g, %.6g)", b.x, b.y, b.w, b.h);
+    return buf;
 }
 
 // Frame-pixel span [lo, hi) of the window that upstream copies from the frame, in window
@@ -54,9 +57,12 @@ void sample_target(const Image& image, const Box& box, double factor, int out_si
     const double crop_d = std::ceil(std::sqrt(box.w * box.h) * factor);
     if (!(crop_d >= 1))
         throw std::invalid_argument("sample_target: box " + box_str(box) + " is too small (crop size < 1)");
-    if (crop_d > kMaxCropSize)
-        throw std::invalid_argument("sample_target: box " + box_str(box) + " gives a crop of " +
-                                    std::to_string(crop_d) + " px, larger than " + std::to_string(kMaxCropSize));
+    if (crop_d > kMaxCropSize) {
+        char side[32];
+        std::snprintf(side, sizeof side, "%.6g", crop_d);  // may be inf when w * h overflows
+        throw std::invalid_argument("sample_target: box " + box_str(box) + " gives a crop of " + side +
+                                    " px, larger than " + std::to_string(kMaxCropSize));
+    }
     const int crop = static_cast<int>(crop_d);
     const double x1_d = python_round(box.x + 0.5 * box.w - crop * 0.5);
     const double y1_d = python_round(box.y + 0.5 * box.h - crop * 0.5);

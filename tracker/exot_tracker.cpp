@@ -29,6 +29,19 @@ void check_box(const Box& b) {
     if (!(b.w > 0) || !(b.h > 0)) throw std::invalid_argument("box has zero or negative size");
 }
 
+bool all_finite(const float* v, int n) {
+    for (int i = 0; i < n; ++i)
+        if (!std::isfinite(v[i])) return false;
+    return true;
+}
+
+// Every output of the OOD head a score can be taken from (odin_score's max skips NaNs after
+// the first element, so the vectors are checked whole).
+bool ood_finite(const OodHead& head) {
+    const int n = head.weights().classes;
+    return std::isfinite(head.g()) && all_finite(head.h(), n) && all_finite(head.f(), n);
+}
+
 }  // namespace
 
 ExotTracker::ExotTracker(std::shared_ptr<const ExotWeights> weights, const TrackerOptions& opt)
@@ -119,6 +132,7 @@ FrameResult ExotTracker::step(const Image& frame, const Box& state, int rule) {
     feat_mask_ = feature_mask(crop_.mask.data(), c.search_size, c.search_size, sf, sf);
     std::memcpy(net_.sequence_mask() + 2 * tt, feat_mask_.data(), size_t(sf) * sf);
     sine_position_encoding(feat_mask_.data(), sf, sf, net_.sequence_pos() + size_t(2 * tt) * c.hidden_dim, c.hidden_dim);
+    if (hooks_.pre_search) hooks_.pre_search(net_);
     net_.run_search();
 
     FrameResult r;
@@ -127,9 +141,13 @@ FrameResult ExotTracker::step(const Image& frame, const Box& state, int rule) {
     r.resize_factor = crop_.resize_factor;
     std::copy(net_.pred_box(), net_.pred_box() + 4, r.pred);
     r.conf_logit = net_.conf_logit();
+    if (hooks_.post_search) hooks_.post_search(r.pred, &r.conf_logit);
     r.conf = 1.0f / (1.0f + std::exp(-r.conf_logit));
+    // A non-finite output must not reach the box: clip_box would turn NaN into a plausible
+    // box at the frame's corner. Such a frame is flagged and keeps the previous state.
+    r.non_finite = !all_finite(r.pred, 4) || !std::isfinite(r.conf_logit);
     const Box mapped = map_box_back(r.pred, state, crop_.resize_factor, c.search_size);
-    r.box = clip_box(mapped, frame.height, frame.width, 10.0);
+    r.box = r.non_finite ? state : clip_box(mapped, frame.height, frame.width, 10.0);
     odin_ran_ = false;
     if (OodHead* ood = net_.ood_head()) {
         r.f_max = odin_score(*ood, OdinVersion::Ori, &r.f_argmax);
@@ -138,19 +156,27 @@ FrameResult ExotTracker::step(const Image& frame, const Box& state, int rule) {
         r.score = odin_score(*ood, c.odin_version, nullptr);
         r.score_perturbed = r.score;
         r.f_pert_argmax = r.f_argmax;
-        if (odin_grad_) {
+        const bool ood_ok = ood_finite(*ood);
+        if (odin_grad_ && ood_ok) {
             const auto t1 = std::chrono::steady_clock::now();
             run_odin_step(*ood);
             r.odin_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
             r.score_perturbed = odin_score(*perturbed_head_, c.odin_version, nullptr);
             odin_score(*perturbed_head_, OdinVersion::Ori, &r.f_pert_argmax);
         }
-        r.score_avg = static_cast<float>(exit_.add(r.score_perturbed));
+        if (!ood_ok || (odin_ran_ && !ood_finite(*perturbed_head_))) r.non_finite = true;
+        if (r.non_finite) {
+            r.box = state;
+            r.score_avg = static_cast<float>(exit_.average());
+        } else {
+            r.score_avg = static_cast<float>(exit_.add(r.score_perturbed));
+        }
         r.exit = exit_.exit();
     }
     state_ = r.box;
-    const bool update = rule == kUpdateForced ||
-                        (rule == kUpdateByConfidence && r.frame % c.update_interval == 0 && r.conf > c.update_threshold);
+    const bool update = !r.non_finite &&
+                        (rule == kUpdateForced ||
+                         (rule == kUpdateByConfidence && r.frame % c.update_interval == 0 && r.conf > c.update_threshold));
     r.ood_ms = net_.last_ood_ms();
     if (update) {
         const auto t2 = std::chrono::steady_clock::now();

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cmath>
+#include <functional>
 #include <memory>
 
 #include "tracker/box.h"
@@ -39,6 +40,12 @@ struct FrameResult {
     int f_argmax = -1, f_pert_argmax = -1;
     float f_max = 0, h_max = 0, g = 0;
     bool template_updated = false;
+    // The network produced a NaN or Inf (box, confidence, or an OOD output h, g, f before or
+    // after the ODIN step). The frame then carries no measurement: `box` is the box the crop
+    // was taken around (the previous state), the template is not updated, the exit decision
+    // is not fed (score_avg and exit repeat the previous frame's), and the raw fields (pred,
+    // conf, scores) are left as computed, for diagnosis.
+    bool non_finite = false;
     double ms = 0;            // wall time of the frame
     double ood_ms = 0;        // of which: the OOD head's forward on the search feature
     double odin_ms = 0;       //           the ODIN step (gradient, perturbation, head re-run)
@@ -67,6 +74,14 @@ public:
     // x_hat), for the dumps; all null when no step ran. The network's own OOD head keeps the
     // unperturbed activations.
     OdinStepView odin_step() const;
+    // Test hooks, to inject NaN or Inf; empty by default. `pre_search` runs when a frame's
+    // network inputs are ready (network().search_input(), sequence_pos(), sequence_mask()),
+    // `post_search` on the frame's raw box and confidence logit before the tracker reads them.
+    struct TestHooks {
+        std::function<void(ExotNetwork&)> pre_search;
+        std::function<void(float* pred_cxcywh, float* conf_logit)> post_search;
+    };
+    void set_test_hooks(TestHooks hooks) { hooks_ = std::move(hooks); }
 
 private:
     FrameResult step(const Image& frame, const Box& state, int update_rule);
@@ -85,6 +100,7 @@ private:
     std::unique_ptr<OodHead> perturbed_head_;           // the OOD head re-run on x_hat
     std::vector<float> odin_gradient_, odin_sign_, odin_x_hat_;
     bool odin_ran_ = false;
+    TestHooks hooks_;
     Box state_;
     int frame_id_ = 0;
     bool initialized_ = false;

@@ -47,6 +47,8 @@ ValueId add_linear(Graph& g, const std::string& name, const PackedMatrix& w, con
         if (residual >= 0) {
             ep.residual = gp->data(residual);
             ep.ldr = N;
+            // x + linear(x) as PyTorch rounds it: the residual joins the finished product.
+            ep.residual_after_sum = true;
         }
         gemm_packed(rows, gp->data(in) + in_row_offset * lda, lda, *W, gp->data(out), N, ep);
     });

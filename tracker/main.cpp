@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <new>
 #include <string>
 
 #include "tracker/cli.h"
@@ -14,8 +15,9 @@ const char* kUsage =
     "usage: exot COMMAND [options]\n"
     "  info WEIGHTS.exot        describe and verify a weights file\n"
     "  info --cpu               the CPU features the kernels dispatch on\n"
-    "  track --weights W --frames DIR --init x,y,w,h --out results.tsv   follow a target\n"
+    "  track --weights W (--frames DIR|VIDEO | --camera N) [--out results.tsv] [--jsonl] [--visualize OUT]\n"
     "  calibrate --weights W --data DIR [--out options.txt]   choose epsilon and the exit threshold\n"
+    "  eval --weights W --dataset trek150|rmot --root DIR --out DIR   benchmark metrics and exit metrics\n"
     "  bench --weights W [--frames DIR] [--threads N] [--json FILE]   latency per frame and per block\n"
     "run 'exot COMMAND --help' for a command's options\n";
 
@@ -32,8 +34,13 @@ int main(int argc, char** argv) {
         if (cmd == "track") return exot::cmd_track(argc - 2, argv + 2);
         if (cmd == "bench") return exot::cmd_bench(argc - 2, argv + 2);
         if (cmd == "calibrate") return exot::cmd_calibrate(argc - 2, argv + 2);
-        std::fprintf(stderr, "exot: unknown command '%s'\n%s", cmd.c_str(), kUsage);
+        if (cmd == "eval") return exot::cmd_eval(argc - 2, argv + 2);
+        std::fprintf(stderr, "exot: unknown command '%s' (run 'exot --help' for the commands)\n", cmd.c_str());
         return 2;
+    } catch (const std::bad_alloc&) {
+        // Sizes come from the weights' config and the frames; say so instead of "std::bad_alloc".
+        std::fprintf(stderr, "exot %s: out of memory\n", cmd.c_str());
+        return 1;
     } catch (const exot::UsageError& e) {
         std::fprintf(stderr, "exot %s: %s\n", cmd.c_str(), e.what());
         return 2;

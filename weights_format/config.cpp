@@ -31,10 +31,27 @@ std::vector<std::string> split_commas(const std::string& v) {
     return out;
 }
 
+// Config text quoted in a message: control bytes as \xNN (messages stay one printable line),
+// and at most 200 characters.
+std::string quoted(const std::string& s) {
+    static const char* hex = "0123456789abcdef";
+    std::string out;
+    for (unsigned char c : s.substr(0, 200)) {
+        if (c < 0x20 || c == 0x7f) {
+            out += "\\x";
+            out += hex[c >> 4];
+            out += hex[c & 15];
+        } else {
+            out += static_cast<char>(c);
+        }
+    }
+    return out + (s.size() > 200 ? "..." : "");
+}
+
 }  // namespace
 
 void WeightsConfig::fail(const std::string& key, const std::string& what) const {
-    throw WeightsError(source + ": config key '" + key + "' " + what);
+    throw WeightsError(source + ": config key '" + key + "' " + quoted(what));
 }
 
 void WeightsConfig::set(const std::string& key, const std::string& value) {
@@ -107,10 +124,10 @@ WeightsConfig parse_config(const std::string& text, const std::string& source) {
         if (t.empty() || t[0] == '#') continue;
         const size_t eq = t.find('=');
         if (eq == std::string::npos)
-            throw WeightsError(source + ": config line " + std::to_string(lineno) + " has no '=': '" + t + "'");
+            throw WeightsError(source + ": config line " + std::to_string(lineno) + " has no '=': '" + quoted(t) + "'");
         const std::string key = trim(t.substr(0, eq)), value = trim(t.substr(eq + 1));
         if (!valid_key(key))
-            throw WeightsError(source + ": config line " + std::to_string(lineno) + " has a bad key: '" + key + "'");
+            throw WeightsError(source + ": config line " + std::to_string(lineno) + " has a bad key: '" + quoted(key) + "'");
         if (cfg.has(key))
             throw WeightsError(source + ": config key '" + key + "' appears twice");
         cfg.set(key, value);

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 namespace exot {
@@ -64,7 +65,8 @@ int64_t TensorInfo::numel() const {
 void WeightsFile::fail(const std::string& what) const { throw WeightsError(path_ + ": " + what); }
 
 WeightsFile::WeightsFile(const std::string& path, const WeightsVerifyOptions& opt) : path_(path) {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    // O_NONBLOCK: opening a FIFO must not wait for a writer (it is then refused as not regular).
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
     if (fd < 0) fail(std::string("cannot open: ") + std::strerror(errno));
     struct stat st;
     if (::fstat(fd, &st) != 0) {
@@ -86,18 +88,41 @@ WeightsFile::WeightsFile(const std::string& path, const WeightsVerifyOptions& op
     ::close(fd);
     if (m == MAP_FAILED) fail(std::string("cannot map: ") + std::strerror(e));
     map_ = static_cast<const uint8_t*>(m);
+    mapped_ = true;
     try {
         validate(opt);
     } catch (...) {
-        ::munmap(const_cast<uint8_t*>(map_), size_);
-        map_ = nullptr;
+        release();
         throw;
     }
 }
 
-WeightsFile::~WeightsFile() {
-    if (map_) ::munmap(const_cast<uint8_t*>(map_), size_);
+WeightsFile::WeightsFile(const void* bytes, size_t size, const std::string& name, const WeightsVerifyOptions& opt)
+    : path_(name) {
+    if (size == 0 || !bytes) fail("file is empty");
+    size_ = size;
+    // Tensors are 64-byte aligned relative to the start, so the copy must be too.
+    const size_t padded = (size + kAlign - 1) / kAlign * kAlign;
+    void* copy = std::aligned_alloc(kAlign, padded);
+    if (!copy) fail("cannot allocate " + fmt_u64(size) + " bytes");
+    std::memcpy(copy, bytes, size);
+    map_ = static_cast<const uint8_t*>(copy);
+    try {
+        validate(opt);
+    } catch (...) {
+        release();
+        throw;
+    }
 }
+
+void WeightsFile::release() {
+    if (!map_) return;
+    if (mapped_) ::munmap(const_cast<uint8_t*>(map_), size_);
+    else std::free(const_cast<uint8_t*>(map_));
+    map_ = nullptr;
+}
+
+WeightsFile::~WeightsFile() { release(); }
 
 const TensorInfo* WeightsFile::find(const std::string& name) const {
     auto it = by_name_.find(name);
@@ -150,6 +175,9 @@ void WeightsFile::validate(const WeightsVerifyOptions& opt) {
         t.name.assign(reinterpret_cast<const char*>(e), static_cast<const uint8_t*>(nul) - e);
         const std::string who = "tensor '" + t.name + "'";
         if (t.name.empty()) fail("tensor #" + fmt_u64(i) + ": empty name");
+        // Names end up in one-line messages and terminals: no control characters.
+        for (unsigned char ch : t.name)
+            if (ch < 0x20 || ch == 0x7f) fail("tensor #" + fmt_u64(i) + ": name has a control character");
         const uint32_t dt = load<uint32_t>(e + 80), ndim = load<uint32_t>(e + 84);
         if (dt > 2) fail(who + ": unknown dtype " + std::to_string(dt));
         t.dtype = static_cast<DType>(dt);
@@ -159,8 +187,9 @@ void WeightsFile::validate(const WeightsVerifyOptions& opt) {
             const uint32_t v = load<uint32_t>(e + 88 + 4 * d);
             if (d < ndim) {
                 if (v == 0) fail(who + ": dimension " + std::to_string(d) + " is 0");
-                numel *= v;  // <= 2^32 per dim, and checked against the file size below
-                if (numel > size_) fail(who + ": shape is larger than the file");
+                // numel <= size_ before this product, so checking first keeps it from overflowing.
+                if (v > size_ / numel) fail(who + ": shape is larger than the file");
+                numel *= v;
                 t.shape.push_back(v);
             } else if (v != 0) {
                 fail(who + ": unused dimension " + std::to_string(d) + " is not 0");

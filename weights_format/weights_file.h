@@ -62,6 +62,9 @@ class WeightsFile {
 public:
     // Maps and fully validates `path`; throws WeightsError on any problem.
     explicit WeightsFile(const std::string& path, const WeightsVerifyOptions& opt = {});
+    // Validates a private, 64-byte aligned copy of `size` bytes already in memory (a file
+    // read by other means, a fuzzer's input); `name` stands for the file in messages.
+    WeightsFile(const void* bytes, size_t size, const std::string& name, const WeightsVerifyOptions& opt = {});
     ~WeightsFile();
     WeightsFile(const WeightsFile&) = delete;
     WeightsFile& operator=(const WeightsFile&) = delete;
@@ -80,9 +83,11 @@ public:
 
 private:
     void validate(const WeightsVerifyOptions& opt);
+    void release();
 
     std::string path_;
     const uint8_t* map_ = nullptr;
+    bool mapped_ = false;  // map_ is an mmap (else an aligned heap copy)
     uint64_t size_ = 0;
     uint32_t version_ = 0;
     WeightsConfig config_;

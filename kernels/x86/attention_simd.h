@@ -289,11 +289,12 @@ void attention_tile(const AttentionArgs& a, int head, int64_t row0, float* scrat
     float* inv = p + size_t(S) * M;            // M
     float* acc = inv + M;                      // M x hdp
 
-    // Q^T of the tile, scaled as PyTorch scales q before the product; missing rows are 0.
+    // Q^T of the tile, scaled as PyTorch scales q before the product (q / sqrt(head_dim)); missing
+    // rows are 0.
     const float* q = a.q + row0 * a.ldq + int64_t(head) * hd;
     for (int d = 0; d < hd; ++d) {
         float* dst = qt + d * M;
-        for (int i = 0; i < rows; ++i) dst[i] = q[i * a.ldq + d] * a.scale;
+        for (int i = 0; i < rows; ++i) dst[i] = q[i * a.ldq + d] / a.q_divisor;
         for (int i = rows; i < M; ++i) dst[i] = 0.0f;
     }
 
@@ -360,7 +361,7 @@ void attention_row(const AttentionArgs& a, int head, int64_t row, float* scratch
     float* sc = qs + ((hd + 15) / 16) * 16;                // S scores, then weights
     float* o = a.out + row * a.ldo + int64_t(head) * hd;
     const float* q = a.q + row * a.ldq + int64_t(head) * hd;
-    for (int d = 0; d < hd; ++d) qs[d] = q[d] * a.scale;
+    for (int d = 0; d < hd; ++d) qs[d] = q[d] / a.q_divisor;
     const float* k = a.k + int64_t(head) * hd;
     const int full = hd / W * W, tail = hd - full;
     for (int64_t s = 0; s < S; ++s) {

@@ -95,11 +95,62 @@ void tile(const GemmTile& t) {
     finish<R>(c0, c1, t);
 }
 
+// Tiles of 1-3 rows have only 2-6 accumulator chains, too few to cover the FMA latency
+// (4 cycles x 2 pipes); they keep U independent sets over consecutive k and add them up at the
+// end. This is the GEMV shape of the decoder's single query.
+template <int R, int U>
+void tile_short(const GemmTile& t) {
+    __m512 c0[U][R], c1[U][R];
+#pragma GCC unroll 16
+    for (int u = 0; u < U; ++u)
+#pragma GCC unroll 3
+        for (int r = 0; r < R; ++r) c0[u][r] = c1[u][r] = _mm512_setzero_ps();
+    const float* a = t.a;
+    const int64_t lda = t.lda;
+    const float* b = t.b;
+    int64_t k = 0;
+    for (; k + U <= t.kc; k += U) {
+#pragma GCC unroll 16
+        for (int u = 0; u < U; ++u) {
+            const __m512 b0 = _mm512_load_ps(b + u * kPanel);
+            const __m512 b1 = _mm512_load_ps(b + u * kPanel + 16);
+#pragma GCC unroll 3
+            for (int r = 0; r < R; ++r) {
+                const __m512 av = _mm512_set1_ps(a[r * lda + u]);
+                c0[u][r] = _mm512_fmadd_ps(av, b0, c0[u][r]);
+                c1[u][r] = _mm512_fmadd_ps(av, b1, c1[u][r]);
+            }
+        }
+        a += U;
+        b += U * kPanel;
+    }
+    for (; k < t.kc; ++k) {
+        const __m512 b0 = _mm512_load_ps(b);
+        const __m512 b1 = _mm512_load_ps(b + 16);
+#pragma GCC unroll 3
+        for (int r = 0; r < R; ++r) {
+            const __m512 av = _mm512_set1_ps(a[r * lda]);
+            c0[0][r] = _mm512_fmadd_ps(av, b0, c0[0][r]);
+            c1[0][r] = _mm512_fmadd_ps(av, b1, c1[0][r]);
+        }
+        a += 1;
+        b += kPanel;
+    }
+#pragma GCC unroll 16
+    for (int u = 1; u < U; ++u)
+#pragma GCC unroll 3
+        for (int r = 0; r < R; ++r) {
+            c0[0][r] = _mm512_add_ps(c0[0][r], c0[u][r]);
+            c1[0][r] = _mm512_add_ps(c1[0][r], c1[u][r]);
+        }
+    finish<R>(c0[0], c1[0], t);
+}
+
 void run_tile(const GemmTile& t) {
     switch (t.mr) {
-        case 1: tile<1>(t); break;
-        case 2: tile<2>(t); break;
-        case 3: tile<3>(t); break;
+        case 1: t.in_order ? tile<1>(t) : tile_short<1, 4>(t); break;
+        case 2: t.in_order ? tile<2>(t) : tile_short<2, 2>(t); break;
+        case 3: t.in_order ? tile<3>(t) : tile_short<3, 2>(t); break;
         case 4: tile<4>(t); break;
         case 5: tile<5>(t); break;
         case 6: tile<6>(t); break;

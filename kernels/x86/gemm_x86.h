@@ -31,6 +31,9 @@ struct GemmTile {
     const float* residual = nullptr;
     int64_t ldr = 0;
     bool relu = false;
+    // Every output's products summed strictly in k order, one FMA chain (GemmEpilogue::k_block
+    // was given): a kernel may not split the chain for speed.
+    bool in_order = false;
 };
 
 using GemmTileFn = void (*)(const GemmTile&);

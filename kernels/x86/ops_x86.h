@@ -20,6 +20,10 @@ struct AttentionArgs {
     int64_t ldv = 0;
     const float* key_bias = nullptr;   // S values: 0 for a key that takes part, -inf for a padded one
     float scale = 1.0f;
+    // q is divided by this (= 1 / scale) rather than multiplied by scale: PyTorch computes
+    // q / sqrt(head_dim), whose rounding differs from q * (1 / sqrt(head_dim)) in about 40% of
+    // the elements (the two divisors are the same float for powers of two and 2^k * sqrt(2)).
+    float q_divisor = 1.0f;
     float* out = nullptr;
     int64_t ldo = 0;
     // Per-head packed K and V for the tile path (see attention_simd.h): head h's block starts

@@ -1,0 +1,98 @@
+// The thread pool under concurrent, nested and failing callers: every task runs exactly
+// once, a call made while another owns the workers runs serially on its own thread, and a
+// task's exception reaches the caller with the pool still usable.
+#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#include <doctest/doctest.h>
+
+#include <atomic>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "engine/thread_pool.h"
+
+using namespace exot;
+
+namespace {
+
+// n tasks each add their index + 1 to their own slot; returns false on any lost or repeated task.
+bool run_and_check(ThreadPool& pool, int64_t n, std::vector<int64_t>& slots) {
+    slots.assign(size_t(n), 0);
+    pool.parallel_for(n, [&](int64_t t, int w) {
+        if (w < 0 || w >= pool.size()) throw std::logic_error("worker index out of range");
+        slots[size_t(t)] += t + 1;
+    });
+    for (int64_t t = 0; t < n; ++t)
+        if (slots[size_t(t)] != t + 1) return false;
+    return true;
+}
+
+}  // namespace
+
+TEST_CASE("two threads calling parallel_for on one pool at once") {
+    for (int threads : {2, 3}) {
+        ThreadPool pool(threads);
+        std::atomic<int> failures{0};
+        auto caller = [&](int seed) {
+            std::vector<int64_t> slots;
+            for (int it = 0; it < 1000; ++it)
+                if (!run_and_check(pool, 1 + (it * 7 + seed) % 37, slots)) ++failures;
+        };
+        std::thread a(caller, 1), b(caller, 2);
+        caller(3);  // and the main thread too
+        a.join();
+        b.join();
+        CHECK(failures == 0);
+        CHECK_FALSE(pool.busy());
+    }
+}
+
+TEST_CASE("a call from inside a task runs serially instead of deadlocking") {
+    ThreadPool pool(2);
+    std::atomic<int64_t> sum{0};
+    pool.parallel_for(4, [&](int64_t outer, int) {
+        pool.parallel_for(5, [&](int64_t inner, int w) {
+            CHECK(w == 0);  // serial: the calling thread's own index
+            sum += outer * 10 + inner;
+        });
+    });
+    CHECK(sum == (0 + 10 + 20 + 30) * 5 + 4 * (0 + 1 + 2 + 3 + 4));
+}
+
+TEST_CASE("a task's exception reaches the caller and the pool keeps working") {
+    ThreadPool pool(2);
+    for (int64_t bad : {int64_t(0), int64_t(1), int64_t(63)}) {
+        std::atomic<int> ran{0};
+        CHECK_THROWS_WITH_AS(pool.parallel_for(64,
+                                               [&](int64_t t, int) {
+                                                   ++ran;
+                                                   if (t == bad) throw std::runtime_error("task failed");
+                                               }),
+                             "task failed", std::runtime_error);
+        CHECK(ran >= 1);
+        CHECK_FALSE(pool.busy());
+        std::vector<int64_t> slots;
+        CHECK(run_and_check(pool, 100, slots));
+    }
+}
+
+TEST_CASE("parallel_range on the global pool from two threads") {
+    set_num_threads(2);
+    std::atomic<int> failures{0};
+    auto caller = [&] {
+        for (int it = 0; it < 300; ++it) {
+            const int64_t n = 1000 + it % 17;
+            std::vector<int> hit(size_t(n), 0);
+            parallel_range(n, 1, [&](int64_t b, int64_t e) {
+                for (int64_t i = b; i < e; ++i) ++hit[size_t(i)];
+            });
+            for (int h : hit)
+                if (h != 1) ++failures;
+        }
+    };
+    std::thread a(caller), b(caller);
+    a.join();
+    b.join();
+    CHECK(failures == 0);
+    set_num_threads(1);
+}

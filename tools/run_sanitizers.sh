@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Builds the project with -DEXOT_SANITIZE=ON (AddressSanitizer + UndefinedBehaviorSanitizer,
+# UB aborts) in its own build directory and runs the test suite there -- unit tests, the
+# converter round trip and the parity tests against the fixtures -- with the sanitizers
+# halting on the first report. Prints the build and test times.
+#   SAN_BUILD         build directory (default build-asan)
+#   SAN_JOBS          build parallelism (default 2)
+#   SAN_TESTS         ctest -R regex (default: every test)
+#   EXOT_SOAK_FRAMES  frames of the soak test (default here 2000: the sanitized engine is slower)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${SAN_BUILD:-build-asan}
+jobs=${SAN_JOBS:-2}
+start=$(date +%s)
+cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DEXOT_SANITIZE=ON -DEXOT_BUILD_EXAMPLES=OFF \
+  -DCMAKE_CXX_FLAGS=-g -DCMAKE_C_FLAGS=-g >/dev/null
+cmake --build "$build" -j"$jobs" 2>&1 | grep -E 'error|warning: .*sanitize' || true
+built=$(date +%s)
+echo "sanitizer build: $(( built - start )) s ($build)"
+
+export ASAN_OPTIONS=${ASAN_OPTIONS:-halt_on_error=1:abort_on_error=1:detect_leaks=1:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$(pwd)/tools/lsan_suppressions.txt:print_suppressions=0}
+export EXOT_SOAK_FRAMES=${EXOT_SOAK_FRAMES:-2000}
+set +e
+(cd "$build" && ctest --output-on-failure -j1 ${SAN_TESTS:+-R "$SAN_TESTS"})
+rc=$?
+set -e
+echo "sanitizer tests: $(( $(date +%s) - built )) s, exit $rc"
+exit $rc
