@@ -6,7 +6,9 @@
 //   - the frame without the ODIN step (the OOD head's unperturbed forward still runs),
 //   - the frame without the exit path at all (that minus the OOD head's forward),
 //   - the template update (template crop and backbone),
-// and, per block of the search graph, ms, GMAC and GFLOP/s as a fraction of the peak.
+// and, per block of the search graph, ms, GMAC and GFLOP/s as a fraction of the peak. Then the
+// exit-aware frame again with every GEMM and convolution through OpenBLAS (+ im2col), the
+// baseline path, so the speed-up per frame, block and node class is a ratio from one run.
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -15,6 +17,7 @@
 #include <vector>
 
 #include "engine/cpu_features.h"
+#include "bench/openblas_baseline.h"
 #include "engine/thread_pool.h"
 #include "kernels/fma_peak.h"
 #include "tracker/cli.h"
@@ -28,8 +31,9 @@ namespace {
 
 const char* kBenchUsage =
     "usage: exot bench --weights W.exot [--frames DIR] [--threads N] [--frames-count N] [--json FILE]\n"
-    "                  [--isa avx512|avx2|scalar]\n"
-    "DIR defaults to data/demo_clip (the bundled clip); frames are cycled if N exceeds them.";
+    "                  [--isa avx512|avx2|scalar] [--precision fp32|bf16] [--no-baseline] [--nodes]\n"
+    "DIR defaults to data/demo_clip (the bundled clip); frames are cycled if N exceeds them.\n"
+    "--no-baseline skips the OpenBLAS baseline run; --nodes prints every conv and GEMM node.";
 
 struct Percentiles {
     double p50 = 0, p90 = 0, p99 = 0;
@@ -65,16 +69,28 @@ struct BlockRow {
     double ms = 0, macs = 0;
 };
 
-void print_row(const std::string& name, double ms, double macs, double peak) {
+// One table row; base_ms < 0: no baseline figure.
+void print_row(const std::string& name, double ms, double macs, double peak, double base_ms = -1) {
     const double gflops = ms > 0 ? 2.0 * macs / (ms * 1e6) : 0;
-    std::printf("  %-20s %8.2f ms %8.3f GMAC %8.1f GFLOP/s %6.1f%%\n", name.c_str(), ms, macs / 1e9, gflops,
+    std::printf("  %-20s %8.2f ms %8.3f GMAC %8.1f GFLOP/s %6.1f%%", name.c_str(), ms, macs / 1e9, gflops,
                 peak > 0 ? 100.0 * gflops / peak : 0.0);
+    if (base_ms > 0) std::printf(" %9.2f ms %7.2f", base_ms, ms / base_ms);
+    std::printf("\n");
 }
+
+// The node class for the per-class table: convolutions, GEMMs (linear layers), the rest.
+std::string class_of(const NodeStats& s) {
+    if (s.kind == "conv" || s.kind == "gemm" || s.kind == "attention") return s.kind;
+    return "other";
+}
+
+double mean_ms(const NodeStats& s) { return s.runs ? s.total_ms / double(s.runs) : 0; }
 
 }  // namespace
 
 int cmd_bench(int argc, char** argv) {
-    CliArgs a(argc, argv, {"weights", "frames", "threads", "frames-count", "json", "isa", "precision"}, {"help"});
+    CliArgs a(argc, argv, {"weights", "frames", "threads", "frames-count", "json", "isa", "precision"},
+              {"help", "no-baseline", "nodes"});
     if (a.flag("help")) {
         std::puts(kBenchUsage);
         return 0;
@@ -84,12 +100,14 @@ int cmd_bench(int argc, char** argv) {
     const int threads = a.integer("threads", default_threads(), 1, 256);
     const int count = a.integer("frames-count", 40, 1, 1000000);
     const std::string precision = a.str("precision", "fp32");
-    if (precision != "fp32") throw UsageError("--precision: only fp32 is available in this build");
+    Precision prec;
+    if (!parse_precision(precision, &prec)) throw UsageError("--precision must be fp32 or bf16");
     if (a.has("isa")) {
         Isa isa;
         if (!parse_isa(a.str("isa"), &isa)) throw UsageError("--isa must be avx512, avx2 or scalar");
         if (!set_isa_limit(isa)) throw UsageError(std::string("this CPU has no ") + a.str("isa"));
     }
+    require_precision(prec);
     set_num_threads(threads);
     const std::vector<std::string> paths = list_frames(dir);
     std::vector<Image> frames;
@@ -100,15 +118,20 @@ int cmd_bench(int argc, char** argv) {
                 threads, isa_name(active_isa()), precision.c_str(), count, dir.c_str());
     const double peak512 = measure_fma_peak_gflops(Isa::Avx512, threads);
     const double peak2 = measure_fma_peak_gflops(Isa::Avx2, threads);
-    const double peak = active_isa() == Isa::Avx512 ? peak512 : active_isa() == Isa::Avx2 ? peak2
-                                                                                           : measure_fma_peak_gflops(Isa::Scalar, threads);
-    std::printf("FMA peak (register-only loop, %d threads): avx512 %.1f GFLOP/s, avx2 %.1f GFLOP/s; using %.1f\n",
-                threads, peak512, peak2, peak);
+    const double peak_bf16 = measure_bf16_dot_peak_gflops(threads);
+    // With bf16 the fraction of peak is taken against vdpbf16ps (about twice the fp32 FMA rate).
+    const double peak = prec == Precision::Bf16 ? peak_bf16
+                        : active_isa() == Isa::Avx512 ? peak512
+                        : active_isa() == Isa::Avx2 ? peak2
+                                                    : measure_fma_peak_gflops(Isa::Scalar, threads);
+    std::printf("FMA peak (register-only loop, %d threads): avx512 %.1f GFLOP/s, avx2 %.1f GFLOP/s, "
+                "avx512_bf16 vdpbf16ps %.1f GFLOP/s; using %.1f\n",
+                threads, peak512, peak2, peak_bf16, peak);
 
-    auto weights = ExotWeights::load(weights_path);
+    auto weights = ExotWeights::load(weights_path, prec);
     // One run over the frames; `odin` selects the exit-aware frame or the frame without the ODIN step.
     auto run = [&](bool odin, std::vector<double>* frame_ms, std::vector<double>* ood_ms, std::vector<double>* odin_ms,
-                   std::vector<double>* tmpl_ms, std::map<std::string, BlockRow>* blocks) {
+                   std::vector<double>* tmpl_ms, std::vector<NodeStats>* nodes) {
         TrackerOptions opt;
         opt.odin = odin;
         ExotTracker tracker(weights, opt);
@@ -124,12 +147,7 @@ int cmd_bench(int argc, char** argv) {
             if (odin_ms) odin_ms->push_back(r.odin_ms);
             if (tmpl_ms && r.template_updated) tmpl_ms->push_back(r.template_ms);
         }
-        if (blocks)
-            for (const NodeStats& s : tracker.network().search_graph().stats()) {
-                BlockRow& b = (*blocks)[block_of(s.name)];
-                b.ms += s.runs ? s.total_ms / double(s.runs) : 0;
-                b.macs += s.macs;
-            }
+        if (nodes) *nodes = tracker.network().search_graph().stats();
         // The template update on its own, several times (the loop above updates only every N frames).
         if (tmpl_ms)
             for (int i = 0; i < std::max(5, count / 4); ++i) {
@@ -140,9 +158,42 @@ int cmd_bench(int argc, char** argv) {
     };
 
     std::vector<double> exit_ms, ood_ms, odin_ms, tmpl_ms, plain_ms, plain_ood_ms;
-    std::map<std::string, BlockRow> blocks;
-    const double search_macs = run(true, &exit_ms, &ood_ms, &odin_ms, &tmpl_ms, &blocks);
+    std::vector<NodeStats> nodes;
+    const double search_macs = run(true, &exit_ms, &ood_ms, &odin_ms, &tmpl_ms, &nodes);
     run(false, &plain_ms, &plain_ood_ms, nullptr, nullptr, nullptr);
+
+    // The same exit-aware frames through the baseline path.
+    std::vector<double> base_ms, base_ood_ms, base_odin_ms, base_tmpl_ms;
+    std::vector<NodeStats> base_nodes;
+    std::string baseline_note;
+    if (a.flag("no-baseline")) {
+        baseline_note = "not run (--no-baseline)";
+    } else if (!openblas_baseline_available()) {
+        baseline_note = "unavailable (this build has no OpenBLAS)";
+    } else {
+        // The baseline is fp32 sgemm: it runs on fp32 weights whatever --precision says.
+        if (prec != Precision::Fp32) weights = ExotWeights::load(weights_path);
+        ScopedOpenBlasBaseline baseline(threads);
+        baseline_note = baseline.description();
+        run(true, &base_ms, &base_ood_ms, &base_odin_ms, &base_tmpl_ms, &base_nodes);
+    }
+    const bool have_base = !base_ms.empty() && base_nodes.size() == nodes.size();
+    auto group = [](const std::vector<NodeStats>& v, std::string (*key)(const NodeStats&)) {
+        std::map<std::string, BlockRow> m;
+        for (const NodeStats& s : v) {
+            BlockRow& b = m[key(s)];
+            b.ms += mean_ms(s);
+            b.macs += s.macs;
+        }
+        return m;
+    };
+    auto block_key = [](const NodeStats& s) { return block_of(s.name); };
+    const std::map<std::string, BlockRow> blocks = group(nodes, block_key), base_blocks = group(base_nodes, block_key);
+    const std::map<std::string, BlockRow> classes = group(nodes, class_of), base_classes = group(base_nodes, class_of);
+    auto base_of = [&](const std::map<std::string, BlockRow>& m, const std::string& k) {
+        auto it = m.find(k);
+        return have_base && it != m.end() ? it->second.ms : -1.0;
+    };
     std::vector<double> no_exit_ms;
     for (size_t i = 0; i < plain_ms.size(); ++i) no_exit_ms.push_back(plain_ms[i] - plain_ood_ms[i]);
 
@@ -170,21 +221,49 @@ int cmd_bench(int argc, char** argv) {
                 exit_macs / 1e9, frame_gflops, peak > 0 ? 100 * frame_gflops / peak : 0,
                 pn.p50 > 0 ? 100.0 * (pe.p50 - pn.p50) / pn.p50 : 0, pe.p50 > 0 ? pe.p99 / pe.p50 : 0);
 
-    std::printf("\nper block (exit-aware run, mean per frame)\n");
+    const Percentiles pb = percentiles(base_ms), pbt = percentiles(base_tmpl_ms);
+    std::printf("\nbaseline path (OpenBLAS cblas_sgemm + im2col for every conv and GEMM): %s\n", baseline_note.c_str());
+    if (have_base)
+        std::printf("baseline exit-aware frame: p50 %.2f ms, p90 %.2f ms; ours/baseline %.3f (speed-up %.2fx)\n", pb.p50,
+                    pb.p90, pe.p50 / pb.p50, pb.p50 / pe.p50);
+
+    std::printf("\nper block (exit-aware run, mean per frame)%s\n",
+                have_base ? "                                           baseline  ours/base" : "");
     const char* order[] = {"backbone stem", "backbone layer1", "backbone layer2", "backbone layer3", "bottleneck 1x1",
                            "encoder", "decoder", "corner head", "confidence head", "other"};
     for (const char* n : order) {
         auto it = blocks.find(n);
-        if (it != blocks.end()) print_row(n, it->second.ms, it->second.macs, peak);
+        if (it != blocks.end()) print_row(n, it->second.ms, it->second.macs, peak, base_of(base_blocks, n));
     }
-    double mean_ood = 0, mean_odin = 0;
-    for (double v : ood_ms) mean_ood += v / double(ood_ms.size());
-    for (double v : odin_ms) mean_odin += v / double(odin_ms.size());
+    auto mean = [](const std::vector<double>& v) {
+        double m = 0;
+        for (double x : v) m += x / double(v.size());
+        return m;
+    };
+    const double mean_ood = mean(ood_ms), mean_odin = mean(odin_ms);
     if (ood_macs > 0) {
-        print_row("OOD head forward", mean_ood, ood_macs, peak);
-        print_row("ODIN step", mean_odin, 2 * ood_macs, peak);
+        print_row("OOD head forward", mean_ood, ood_macs, peak, have_base ? mean(base_ood_ms) : -1);
+        print_row("ODIN step", mean_odin, 2 * ood_macs, peak, have_base ? mean(base_odin_ms) : -1);
     }
-    print_row("template update", pt.p50, tmpl_macs, peak);
+    print_row("template update", pt.p50, tmpl_macs, peak, have_base ? pbt.p50 : -1);
+
+    std::printf("\nper node class (search graph, mean per frame)\n");
+    for (const auto& [k, row] : classes) print_row(k, row.ms, row.macs, peak, base_of(base_classes, k));
+    if (have_base) {
+        int faster = 0, total = 0;
+        for (size_t i = 0; i < nodes.size(); ++i) {
+            if (nodes[i].kind != "conv" && nodes[i].kind != "gemm") continue;
+            ++total;
+            faster += mean_ms(nodes[i]) < mean_ms(base_nodes[i]);
+        }
+        std::printf("ours faster than the baseline on %d of %d conv/GEMM nodes\n", faster, total);
+    }
+    if (a.flag("nodes")) {
+        std::printf("\nconv and GEMM nodes (search graph, mean per frame)\n");
+        for (size_t i = 0; i < nodes.size(); ++i)
+            if (nodes[i].kind == "conv" || nodes[i].kind == "gemm")
+                print_row(nodes[i].name, mean_ms(nodes[i]), nodes[i].macs, peak, have_base ? mean_ms(base_nodes[i]) : -1);
+    }
 
     if (a.has("json")) {
         std::ofstream j(a.str("json"));
@@ -193,10 +272,27 @@ int cmd_bench(int argc, char** argv) {
           << pe.p99 << ",\n  \"frame_no_ood_ms_p50\": " << px.p50 << ",\n  \"frame_no_odin_ms_p50\": " << pn.p50
           << ",\n  \"template_ms_p50\": " << pt.p50 << ",\n  \"ood_head_ms_p50\": " << po.p50
           << ",\n  \"odin_step_ms_p50\": " << pd.p50 << ",\n  \"peak_gflops\": " << peak
-          << ",\n  \"peak_gflops_avx512\": " << peak512 << ",\n  \"peak_gflops_avx2\": " << peak2
+          << ",\n  \"peak_gflops_avx512\": " << peak512 << ",\n  \"peak_gflops_avx2\": " << peak2 << ",\n  \"peak_gflops_bf16\": " << peak_bf16
           << ",\n  \"frame_gmac\": " << exit_macs / 1e9 << ",\n  \"frame_gflops\": " << frame_gflops
           << ",\n  \"threads\": " << threads << ",\n  \"precision\": \"" << precision << "\",\n  \"isa\": \""
-          << isa_name(active_isa()) << "\",\n  \"frames\": " << count << "\n}\n";
+          << isa_name(active_isa()) << "\",\n  \"frames\": " << count;
+        j << ",\n  \"baseline\": \"" << baseline_note << "\",\n  \"baseline_frame_ms_p50\": ";
+        if (have_base) j << pb.p50;
+        else j << "null";
+        j << ",\n  \"blocks\": [";
+        bool first = true;
+        for (const char* n : order) {
+            auto it = blocks.find(n);
+            if (it == blocks.end()) continue;
+            j << (first ? "\n" : ",\n") << "    {\"block\": \"" << n << "\", \"ms\": " << it->second.ms
+              << ", \"gmac\": " << it->second.macs / 1e9 << ", \"baseline_ms\": ";
+            const double b = base_of(base_blocks, n);
+            if (b > 0) j << b;
+            else j << "null";
+            j << "}";
+            first = false;
+        }
+        j << "\n  ]\n}\n";
         std::printf("\nwrote %s\n", a.str("json").c_str());
     }
     return 0;

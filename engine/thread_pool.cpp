@@ -55,8 +55,16 @@ void ThreadPool::worker_loop(int index) {
             std::lock_guard<std::mutex> lk(mu_);
             if (stop_) return;
         }
-        run_tasks(index);
-        busy_.fetch_sub(1, std::memory_order_acq_rel);
+        // Join the open job, if any (it may already be closed, or be a newer one: the
+        // acquiring exchange makes that job's fields visible either way).
+        int j = joined_.load(std::memory_order_acquire);
+        while ((j & kClosed) == 0) {
+            if (joined_.compare_exchange_weak(j, j + 1, std::memory_order_acq_rel, std::memory_order_acquire)) {
+                run_tasks(index);
+                finished_.fetch_add(1, std::memory_order_release);
+                break;
+            }
+        }
     }
 }
 
@@ -69,17 +77,20 @@ void ThreadPool::parallel_for(int64_t n, const std::function<void(int64_t, int)>
         for (int64_t i = 0; i < n; ++i) fn(i, 0);
         return;
     }
+    job_ = &fn;
+    job_n_ = n;
+    next_.store(0, std::memory_order_relaxed);
+    finished_.store(0, std::memory_order_relaxed);
+    joined_.store(0, std::memory_order_release);   // open: publishes the job
     {
         std::lock_guard<std::mutex> lk(mu_);
-        job_ = &fn;
-        job_n_ = n;
-        next_.store(0, std::memory_order_relaxed);
-        busy_.store(static_cast<int>(workers_.size()), std::memory_order_relaxed);
         generation_.fetch_add(1, std::memory_order_release);
     }
     cv_.notify_all();
     run_tasks(0);
-    while (busy_.load(std::memory_order_acquire) != 0) _mm_pause();
+    // No tasks left: close the job and wait for the workers that joined it.
+    const int joined = joined_.fetch_or(kClosed, std::memory_order_acq_rel) & ~kClosed;
+    while (finished_.load(std::memory_order_acquire) != joined) _mm_pause();
     job_ = nullptr;
     std::exception_ptr error;
     {

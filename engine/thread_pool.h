@@ -4,6 +4,9 @@
 // the pool's workers; tasks are handed out through one atomic counter. Workers spin for a
 // short while after each job before sleeping, because the graph launches hundreds of small
 // jobs per frame and a futex wake-up per node would cost more than many of the nodes.
+// A worker joins a job only while it is open: the caller closes it once it has run out of
+// tasks and then waits only for the workers that joined, so a worker that the OS has not
+// scheduled in time (another process on the core) never holds the caller up.
 #pragma once
 
 #include <atomic>
@@ -47,7 +50,11 @@ private:
     const std::function<void(int64_t, int)>* job_ = nullptr;
     int64_t job_n_ = 0;
     std::atomic<int64_t> next_{0};
-    std::atomic<int> busy_{0};
+    // Workers that joined the current job, with kClosed set while no job takes joiners; and how
+    // many of the joined ones have finished.
+    static constexpr int kClosed = 1 << 30;
+    std::atomic<int> joined_{kClosed};
+    std::atomic<int> finished_{0};
     std::atomic<uint64_t> generation_{0};
     std::atomic<bool> active_{false};  // a parallel_for owns the workers
     std::mutex error_mu_;

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "kernels/gemm_substitute.h"
 #include "kernels/im2col.h"
 
 namespace exot {
@@ -180,6 +181,7 @@ void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out
                  bool relu, float* scratch) {
     if (c.w.empty()) throw std::invalid_argument("conv2d_nhwc: layer not initialised");
     if (!in || !out) throw std::invalid_argument("conv2d_nhwc: null input or output");
+    if (const GemmSubstitute* sub = gemm_substitute()) return sub->conv2d(c, in, H, W, out, residual, relu);
     const Im2colGeometry g = geometry(c.s, H, W, c.cblock);
     const int64_t M = static_cast<int64_t>(g.Ho) * g.Wo;
     const bool pointwise = is_pointwise(c.s);

@@ -11,11 +11,15 @@ namespace exot {
 // with the given ISA's widest FMA (Scalar measures the portable loop the compiler emits).
 // Returns 0 if the CPU lacks the ISA.
 double measure_fma_peak_gflops(Isa isa, int threads, double seconds = 0.2);
+// The same for AVX512_BF16's vdpbf16ps (4 flops per fp32 lane): the peak of --precision bf16.
+// Returns 0 without AVX512_BF16.
+double measure_bf16_dot_peak_gflops(int threads, double seconds = 0.2);
 
 namespace x86 {
 // Each runs `iters` iterations of a fixed block of independent FMAs and returns the flops done.
 double fma_loop_avx512(long iters);
 double fma_loop_avx2(long iters);
+double bf16_dot_loop_avx512(long iters);
 }  // namespace x86
 
 }  // namespace exot

@@ -8,8 +8,9 @@
 #include <string>
 
 #include "engine/thread_pool.h"
+#include "kernels/gemm_bf16.h"
+#include "kernels/gemm_substitute.h"
 #include "kernels/x86/gemm_x86.h"
-#include "kernels/x86/post_affine_x86.h"
 
 namespace exot {
 
@@ -108,6 +109,8 @@ void scalar_tile(const GemmTile& t) {
         s.c = t.c + j0;
         s.nr = std::min(16, t.nr - j0);
         s.bias = t.bias ? t.bias + j0 : nullptr;
+        s.post_scale = t.post_scale ? t.post_scale + j0 : nullptr;
+        s.post_shift = t.post_shift ? t.post_shift + j0 : nullptr;
         s.residual = t.residual ? t.residual + j0 : nullptr;
         gemm_detail::store_tile_generic(&acc[0][0], 16, s);
     }
@@ -215,41 +218,6 @@ Grid make_grid(int64_t M, int64_t N, int mr, int width, int threads, bool rows_f
     return g;
 }
 
-// The epilogue's post_scale/post_shift (if any) + residual, relu on one finished tile while it
-// is in L1. Each operation is rounded on its own, like separate PyTorch ops (the portable loop: this
-// file is built without FMA, so the compiler cannot fuse the multiply and the add).
-template <bool kResidual, bool kRelu>
-void post_affine_rows(int mr, int nr, float* c, int64_t ldc, const float* __restrict sc, const float* __restrict sh,
-                      const float* res, int64_t ldr) {
-    for (int r = 0; r < mr; ++r) {
-        float* __restrict cr = c + r * ldc;
-        const float* __restrict rr = kResidual ? res + r * ldr : nullptr;
-        for (int j = 0; j < nr; ++j) {
-            float v = cr[j];
-            if (sc) {
-                v = v * sc[j];
-                v = v + sh[j];
-            }
-            if (kResidual) v = v + rr[j];
-            if (kRelu) v = v > 0.f ? v : 0.f;
-            cr[j] = v;
-        }
-    }
-}
-
-void post_affine(const GemmEpilogue& ep, const GemmTile& t, int64_t m0, int64_t n0) {
-    const float* sc = ep.post_scale ? ep.post_scale + n0 : nullptr;
-    const float* sh = ep.post_shift ? ep.post_shift + n0 : nullptr;
-    const float* res = ep.residual ? ep.residual + m0 * ep.ldr + n0 : nullptr;
-    const Isa isa = active_isa();
-    if (isa == Isa::Avx512) return gemm_detail::post_affine_tile_avx512(t.mr, t.nr, t.c, t.ldc, sc, sh, res, ep.ldr, ep.relu);
-    if (isa == Isa::Avx2) return gemm_detail::post_affine_tile_avx2(t.mr, t.nr, t.c, t.ldc, sc, sh, res, ep.ldr, ep.relu);
-    if (res && ep.relu) post_affine_rows<true, true>(t.mr, t.nr, t.c, t.ldc, sc, sh, res, ep.ldr);
-    else if (res) post_affine_rows<true, false>(t.mr, t.nr, t.c, t.ldc, sc, sh, res, ep.ldr);
-    else if (ep.relu) post_affine_rows<false, true>(t.mr, t.nr, t.c, t.ldc, sc, sh, res, ep.ldr);
-    else post_affine_rows<false, false>(t.mr, t.nr, t.c, t.ldc, sc, sh, res, ep.ldr);
-}
-
 void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t task) {
     const int mr = kern.mr;
     const int width = p.B.width;
@@ -274,7 +242,8 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
     enum class Stage { None, Copy, Fill } stage = Stage::None;
     if (p.fill) stage = Stage::Fill;
     else if (rows > 1 && stride_aliases(p.lda)) stage = Stage::Copy;
-    const float* a_base = p.A + m0 * p.lda;
+    // Generated rows have no A at all (p.A is null: no pointer arithmetic on it).
+    const float* a_base = stage == Stage::Fill ? nullptr : p.A + m0 * p.lda;
     int64_t a_ld = p.lda;
     float* buf = nullptr;
     if (stage == Stage::Fill) {
@@ -295,6 +264,8 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
     t.alpha = p.alpha;
     t.ldr = p.ep.ldr;
     t.in_order = p.ep.k_block > 0;
+    // With post_scale or residual_after_sum the affine step, residual and relu follow the whole
+    // sum: the kernels apply them in registers on the last K block.
     const bool post = p.ep.post_scale != nullptr || p.ep.residual_after_sum;
     for (int64_t kb = 0; kb < nkb; ++kb) {
         const int64_t k0 = kb == 0 ? 0 : kc_first + (kb - 1) * kc_max;
@@ -309,20 +280,21 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
         t.kc = kc;
         t.load_c = first ? p.beta != 0.f : true;
         t.beta = first ? p.beta : 1.f;
-        t.relu = last && p.ep.relu && !post;
+        t.relu = last && p.ep.relu;
         for (int64_t j = j0; j < j1; ++j) {
             const int64_t n0 = j * width;
             t.b = p.B.data + j * K * width + k0 * width;
             t.nr = static_cast<int>(std::min<int64_t>(width, N - n0));
             t.bias = first && p.ep.bias ? p.ep.bias + n0 : nullptr;
+            t.post_scale = last && p.ep.post_scale ? p.ep.post_scale + n0 : nullptr;
+            t.post_shift = last && p.ep.post_shift ? p.ep.post_shift + n0 : nullptr;
             for (int64_t i = t0; i < t1; ++i) {
                 const int64_t mi = i * mr;
                 t.mr = static_cast<int>(std::min<int64_t>(mr, p.M - mi));
                 t.a = a_base + (mi - m0) * a_ld + a_k;
                 t.c = p.C + mi * p.ldc + n0;
-                t.residual = first && p.ep.residual && !post ? p.ep.residual + mi * p.ep.ldr + n0 : nullptr;
+                t.residual = p.ep.residual && (post ? last : first) ? p.ep.residual + mi * p.ep.ldr + n0 : nullptr;
                 kern.run(t);
-                if (last && post) post_affine(p.ep, t, mi, n0);
             }
         }
     }
@@ -389,6 +361,7 @@ void packed_impl(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, 
     check_packed_args(M, B, C, ldc, ep);
     if (M > 0 && B.n() > 0 && B.k() > 0 && (!A || lda < B.k()))
         throw std::invalid_argument("gemm_packed: null A or lda < K");
+    if (B.bf16()) return gemm_bf16_packed(M, A, lda, *B.bf16(), C, ldc, ep, threads);
     Problem p{M, A, lda, nullptr, BView{B.empty() ? nullptr : B.panel(0), B.k(), B.n(), B.panel_width(), B.isa()},
               C, ldc, 1.f, 0.f, ep};
     run_problem(p, threads);
@@ -434,6 +407,7 @@ void set_gemm_blocking(int64_t kc, int64_t mc, int64_t nc, int64_t alias_bytes) 
 
 void gemm_packed(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,
                  const GemmEpilogue& ep) {
+    if (const GemmSubstitute* sub = gemm_substitute()) return sub->gemm_packed(M, A, lda, B, C, ldc, ep);
     packed_impl(M, A, lda, B, C, ldc, ep, true);
 }
 
@@ -446,6 +420,7 @@ void gemm_packed_rows(int64_t M, const GemmRowFill& fill, const PackedMatrix& B,
                       const GemmEpilogue& ep) {
     if (!fill) throw std::invalid_argument("gemm_packed_rows: empty fill function");
     check_packed_args(M, B, C, ldc, ep);
+    if (B.bf16()) return gemm_bf16_packed_rows(M, fill, *B.bf16(), C, ldc, ep);
     Problem p{M, nullptr, B.k(), &fill,
               BView{B.empty() ? nullptr : B.panel(0), B.k(), B.n(), B.panel_width(), B.isa()}, C, ldc, 1.f, 0.f, ep};
     run_problem(p, true);
@@ -453,6 +428,7 @@ void gemm_packed_rows(int64_t M, const GemmRowFill& fill, const PackedMatrix& B,
 
 void gemm(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const float* B, int64_t ldb,
           bool trans_b, float* C, int64_t ldc, float alpha, float beta) {
+    if (const GemmSubstitute* sub = gemm_substitute()) return sub->gemm(M, N, K, A, lda, B, ldb, trans_b, C, ldc, alpha, beta);
     general_impl(M, N, K, A, lda, B, ldb, trans_b, C, ldc, alpha, beta, true);
 }
 

@@ -11,11 +11,14 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <memory>
 
 #include "engine/cpu_features.h"
 #include "engine/tensor.h"
 
 namespace exot {
+
+struct PackedBf16;   // kernels/gemm_bf16.h
 
 // Applied to the product in this order: + bias[n], + residual[m*ldr + n], relu (with
 // post_scale: + bias, * post_scale, + post_shift, + residual, relu). The bias joins the first
@@ -68,8 +71,17 @@ public:
 
     static int panel_width_for(Isa isa) { return isa == Isa::Avx512 ? 32 : 16; }
 
+    // Non-null once the matrix is held in bf16 instead (convert_to_bf16, kernels/gemm_bf16.h):
+    // the fp32 panels are then gone and gemm_packed* run the bf16 kernels.
+    const PackedBf16* bf16() const { return bf16_.get(); }
+    void set_bf16(std::shared_ptr<const PackedBf16> b) {
+        bf16_ = std::move(b);
+        if (bf16_) data_.reset();
+    }
+
 private:
     AlignedPtr data_;
+    std::shared_ptr<const PackedBf16> bf16_;
     int64_t n_ = 0, k_ = 0;
     Isa isa_ = Isa::Scalar;
     int width_ = 16;

@@ -52,6 +52,10 @@ foreach(src ${FIXTURE_TESTS})
     ENVIRONMENT "EXOT_BIN=$<TARGET_FILE:exot>")
 endforeach()
 
+# The benchmark's OpenBLAS baseline path (a bench/ source, not in the libraries) against ours.
+target_sources(test_openblas_baseline PRIVATE ${CMAKE_SOURCE_DIR}/bench/openblas_baseline.cpp)
+target_compile_definitions(test_openblas_baseline PRIVATE EXOT_HAVE_OPENBLAS=1)
+
 # test_resize compares the OpenCV-free resize and crop with OpenCV itself (Debian:
 # libopencv-core-dev, libopencv-imgproc-dev; tools/setup_debian.sh installs them).
 find_path(OPENCV_INCLUDE opencv2/imgproc.hpp PATHS /usr/include/opencv4 REQUIRED)
@@ -89,3 +93,14 @@ if(EXOT_STATIC)
             ${CMAKE_SOURCE_DIR}/data/demo_clip)
   set_tests_properties(static_binary PROPERTIES FIXTURES_REQUIRED tiny TIMEOUT 300)
 endif()
+
+# The demo model's training code: its PyTorch model against the upstream reference (seed 1),
+# and a toy-size run of tools/train_demo.py whose output the engine loads and tracks with.
+add_test(NAME torch_model_parity
+  COMMAND ${CMAKE_COMMAND} -E env EXOT_PYTHON=${SYSTEM_PYTHON}
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/torch_model_parity.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
+set_tests_properties(torch_model_parity PROPERTIES FIXTURES_REQUIRED seed1 SKIP_RETURN_CODE 77 TIMEOUT 300)
+add_test(NAME train_demo_smoke
+  COMMAND ${CMAKE_COMMAND} -E env EXOT_PYTHON=${SYSTEM_PYTHON}
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/train_demo_smoke.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA}/train_smoke $<TARGET_FILE:exot>)
+set_tests_properties(train_demo_smoke PROPERTIES TIMEOUT 600)

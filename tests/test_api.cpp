@@ -9,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
 #include "tests/test_support.h"
 #include "tracker/exot.h"
@@ -258,4 +259,31 @@ TEST_CASE("errors: bad frames, bad boxes, track before init, null model") {
     CHECK_THROWS_AS(api::Tracker(model, nan_eps), std::invalid_argument);
     CHECK_THROWS_AS(api::set_num_threads(0), std::invalid_argument);
     CHECK_THROWS_AS(api::load_image(exot_test::testdata_dir() + "/missing.png"), std::runtime_error);
+}
+
+TEST_CASE("Model::load with Precision::BF16: tracks where the CPU has AVX512_BF16, a clear error elsewhere") {
+    api::set_num_threads(1);
+    CHECK(api::Model::load(tiny())->precision() == api::Precision::FP32);
+    if (!exot::bf16_available()) {
+        try {
+            api::Model::load(tiny(), api::Precision::BF16);
+            FAIL("loaded bf16 without AVX512_BF16");
+        } catch (const std::runtime_error& e) {
+            CHECK(std::string(e.what()).find("precision bf16 needs") != std::string::npos);
+        }
+        return;
+    }
+    const auto model = api::Model::load(tiny(), api::Precision::BF16);
+    CHECK(model->precision() == api::Precision::BF16);
+    CHECK(model->describe().find("bf16") != std::string::npos);
+    api::Tracker t(model);
+    t.init(clip()[0].view(), kInit);
+    for (int i = 1; i < kFrames; ++i) {
+        const api::TrackOutput o = t.track(clip()[size_t(i)].view());
+        CHECK(std::isfinite(o.box.x));
+        CHECK(std::isfinite(o.score_perturbed));
+        // The first frame crops around the same box as fp32: its OOD score (read from the backbone
+        // feature) is close. Later crops follow each precision's own boxes.
+        if (i == 1) CHECK(std::fabs(o.score - reference()[0].score) <= 0.02f * std::max(1.f, std::fabs(reference()[0].score)));
+    }
 }

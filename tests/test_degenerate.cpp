@@ -28,18 +28,9 @@ namespace {
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 const double kInf = std::numeric_limits<double>::infinity();
 
-std::shared_ptr<const ExotWeights> tiny() {
-    static std::shared_ptr<const ExotWeights> w = ExotWeights::load(exot_test::testdata_dir() + "/tiny.exot");
-    return w;
-}
-
-Image demo_frame(int i) {
-    char name[32];
-    std::snprintf(name, sizeof name, "/frame_%04d.png", i);
-    return load_image(std::string(EXOT_SOURCE_DIR) + "/data/demo_clip" + name);
-}
-
-const Box kInit{32, 102, 56, 56};  // data/demo_clip/init.txt
+std::shared_ptr<const ExotWeights> tiny() { return exot_test::tiny_weights(); }
+Image demo_frame(int i) { return exot_test::demo_clip_frame(i); }
+const Box kInit = exot_test::kDemoClipInit;
 
 bool same(const Box& a, const Box& b) { return a.x == b.x && a.y == b.y && a.w == b.w && a.h == b.h; }
 

@@ -34,6 +34,17 @@
 
 using namespace exot;
 
+#if defined(__SANITIZE_ADDRESS__)
+#define EXOT_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define EXOT_TEST_ASAN 1
+#endif
+#endif
+#ifndef EXOT_TEST_ASAN
+#define EXOT_TEST_ASAN 0
+#endif
+
 namespace {
 
 std::string tiny_path() { return exot_test::testdata_dir() + "/tiny.exot"; }
@@ -111,7 +122,7 @@ std::vector<Outcome> track(std::shared_ptr<const ExotWeights> w, const std::vect
     out.push_back(outcome(t.initialize(frames[size_t(order[0])], init)));
     for (size_t i = 1; i < order.size(); ++i) {
         out.push_back(outcome(t.track(frames[size_t(order[i])])));
-        if (rss && i % 500 == 0) rss->push_back(rss_kb());
+        if (rss && i % (order.size() / 20) == 0) rss->push_back(rss_kb());
     }
     return out;
 }
@@ -136,21 +147,28 @@ TEST_CASE("soak: 10,000 frames, flat memory, two runs bit-identical") {
     other.join();
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-    REQUIRE(rss.size() >= 4);
-    const long warm = rss[1], end = rss.back();  // warm-up: the first 1000 frames
+    REQUIRE(rss.size() >= 19);  // one sample every n/20 frames
+    const long warm = rss[1], end = rss.back();  // warm-up: the first tenth of the run
     long peak = 0;
-    for (long r : rss) peak = std::max(peak, r);
+    for (size_t k = 1; k < rss.size(); ++k) peak = std::max(peak, rss[k]);
     int exits = 0, updates = 0, entries = 0;
     for (size_t i = 1; i < a.size(); ++i) {
         exits += a[i].exit;
         entries += a[i - 1].exit && !a[i].exit;
         updates += a[i].template_updated;
     }
-    MESSAGE("soak: " << n << " frames x 2 trackers in " << s << " s; RSS " << rss[0] << " kB at frame 500, " << warm
-                     << " kB at 1000, " << end << " kB at " << (rss.size() * 500) << ", peak " << peak << " kB; "
-                     << exits << " exit frames, " << entries << " re-entries, " << updates << " template updates");
+    const size_t step = order.size() / 20;
+    MESSAGE("soak: " << n << " frames x 2 trackers in " << s << " s; RSS " << rss[0] << " kB at frame " << step
+                     << ", " << warm << " kB at " << 2 * step << ", " << end << " kB at " << rss.size() * step
+                     << ", peak after warm-up " << peak << " kB; " << exits << " exit frames, " << entries
+                     << " re-entries, " << updates << " template updates");
+#if EXOT_TEST_ASAN
+    // AddressSanitizer keeps freed memory in quarantine: the resident size says nothing here.
+    (void)peak;
+#else
     CHECK(end - warm <= 2048);   // no growth after warm-up beyond 2 MB of allocator slack
     CHECK(peak - warm <= 2048);
+#endif
 
     REQUIRE(a.size() == b.size());
     size_t first_diff = a.size();
@@ -159,7 +177,7 @@ TEST_CASE("soak: 10,000 frames, flat memory, two runs bit-identical") {
     CHECK_MESSAGE(first_diff == a.size(), "the two runs differ first at frame " << first_diff);
     for (const Outcome& o : a) REQUIRE_FALSE(o.non_finite);
     // The loop really exercises leaving and re-entering, and template updates.
-    CHECK(updates > 50);
+    CHECK(updates > n / 200);
 }
 
 TEST_CASE("two trackers sharing one ExotWeights in two threads give what each gives alone") {

@@ -84,4 +84,15 @@ int run(const std::string& cmd, std::string* output) {
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
+std::shared_ptr<const exot::ExotWeights> tiny_weights() {
+    static const std::shared_ptr<const exot::ExotWeights> w = exot::ExotWeights::load(testdata_dir() + "/tiny.exot");
+    return w;
+}
+
+exot::Image demo_clip_frame(int i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/frame_%04d.png", i);
+    return exot::load_image(std::string(EXOT_SOURCE_DIR) + "/data/demo_clip" + name);
+}
+
 }  // namespace exot_test

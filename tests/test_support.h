@@ -3,8 +3,13 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
+
+#include "tracker/box.h"
+#include "tracker/exot_network.h"
+#include "tracker/image.h"
 
 namespace exot_test {
 
@@ -18,6 +23,12 @@ std::string testdata_dir();
 std::string seed1_weights();
 // The exot binary under test ($EXOT_BIN).
 std::string exot_bin();
+
+// The tiny seeded model the make_tiny_weights test writes (testdata/tiny.exot), loaded once.
+std::shared_ptr<const exot::ExotWeights> tiny_weights();
+// data/demo_clip/frame_NNNN.png and the clip's initial box (its init.txt).
+exot::Image demo_clip_frame(int i);
+constexpr exot::Box kDemoClipInit{32, 102, 56, 56};
 
 std::vector<float> read_f32(const std::string& path);
 std::vector<uint8_t> read_bytes(const std::string& path);

@@ -17,6 +17,7 @@
 #include <opencv2/videoio.hpp>
 #endif
 
+#include "engine/cpu_features.h"
 #include "tests/test_support.h"
 #include "tracker/frame_folder.h"
 #include "tracker/image.h"
@@ -219,4 +220,22 @@ TEST_CASE("clear errors: empty folder, missing camera, bad usage") {
     CHECK(run_split(track_cmd("--frames " + q(clip()) + " --jsonl --max-frames 0"), &out, &err) == 2);
     CHECK(run_split(track_cmd("--frames " + q(work_dir() + "/nothing_here") + " --jsonl --init 1,1,5,5"), &out, &err) == 1);
     CHECK(contains(err, "no such folder or video file"));
+}
+
+TEST_CASE("--precision: bf16 never falls back silently; a bad value is a usage error") {
+    std::string out, err;
+    CHECK(run_split(track_cmd("--frames " + q(clip()) + " --jsonl --max-frames 2 --precision fp16"), &out, &err) == 2);
+    CHECK(contains(err, "--precision must be fp32 or bf16"));
+    // With the ISA limited to AVX2 the bf16 kernels are unavailable on every CPU: an error naming why.
+    CHECK(run_split("EXOT_ISA=avx2 " + track_cmd("--frames " + q(clip()) + " --jsonl --max-frames 2 --precision bf16"),
+                    &out, &err) == 1);
+    CHECK(contains(err, "precision bf16 needs"));
+    CHECK(out.empty());
+    if (exot::bf16_available()) {
+        CHECK(run_split(track_cmd("--frames " + q(clip()) + " --jsonl --max-frames 3 --precision bf16"), &out, &err) == 0);
+        CHECK(lines(out).size() == 3);
+        CHECK(contains(err, "bf16"));
+    } else {
+        MESSAGE("skipped the bf16 run: this CPU has no AVX512_BF16");
+    }
 }

@@ -96,6 +96,8 @@ def infer_config(sd, args):
                 "update_interval", "update_threshold", "odin_epsilon", "odin_version",
                 "exit_threshold", "exit_window"):
         cfg[key] = getattr(args, key)
+    if args.exit_hold:  # written only when set, so files converted without it are unchanged
+        cfg["exit_hold"] = 1
     cfg["norm_mean"] = args.norm_mean
     cfg["norm_std"] = args.norm_std
     if cfg["hidden_dim"] % cfg["num_heads"]:
@@ -149,6 +151,8 @@ def main():
     ap.add_argument("--odin-version", dest="odin_version", choices=["ori", "h", "g"], default=d["odin_version"])
     ap.add_argument("--exit-threshold", dest="exit_threshold", type=float, default=d["exit_threshold"])
     ap.add_argument("--exit-window", dest="exit_window", type=int, default=d["exit_window"])
+    ap.add_argument("--exit-hold", dest="exit_hold", type=int, choices=[0, 1], default=0,
+                    help="1: the tracker holds its search state on frames scored below the exit threshold")
     ap.add_argument("--quiet", action="store_true", help="print only errors")
     args = ap.parse_args()
     log = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
@@ -182,7 +186,7 @@ def main():
         if i % step == 0 or i == n:
             log("  wrote %d/%d tensors" % (i, n))
 
-    items = [(k, exot_arch.format_value(cfg[k])) for k in exot_arch.DEFAULT_CONFIG]
+    items = [(k, exot_arch.format_value(cfg[k])) for k in list(exot_arch.DEFAULT_CONFIG) + ["exit_hold"] if k in cfg]
     out_dir = os.path.dirname(os.path.abspath(args.output))
     if not os.path.isdir(out_dir):
         fail("output folder %s does not exist" % out_dir)

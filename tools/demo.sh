@@ -1,16 +1,21 @@
 #!/usr/bin/env bash
-# The README's main command: set up, build, make a seeded EXOT-ST50 checkpoint with the
-# project's own tools (once), convert it, and track the bundled demo clip with it.
+# The README's main command: set up, build, and run the bundled demo model (models/exot-s.exot,
+# trained by tools/train_demo.py) on the bundled held-out belt sequences (data/demo/):
+#   1. track one sequence, writing the per-frame table, the annotated frames and the exit plot;
+#   2. evaluate all of them (box success, normalised precision, exit AUROC/FPR, ODIN vs the
+#      STARK-style confidence exit).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup_debian.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j"$(nproc)" --target exot
-mkdir -p build/models
-if [ ! -f build/models/exot-st50-seed1.exot ]; then
-  /usr/bin/python3 tools/make_seeded_checkpoint.py --seed 1 -o build/models/exot-st50-seed1.pth.tar
-  /usr/bin/python3 tools/convert_weights.py build/models/exot-st50-seed1.pth.tar -o build/models/exot-st50-seed1.exot
-fi
-build/exot info build/models/exot-st50-seed1.exot
-build/exot track --weights build/models/exot-st50-seed1.exot --frames data/demo_clip --out build/demo_results.tsv
-echo "per-frame results: build/demo_results.tsv (seeded weights: the numbers check the pipeline and speed, not tracking)"
+out=build/demo
+seq=data/demo/belt-01-yellow_bowl
+mkdir -p "$out"
+build/exot info models/exot-s.exot
+build/exot track --weights models/exot-s.exot --frames "$seq" --out "$out/results.tsv" --visualize "$out/frames"
+build/exot eval --weights models/exot-s.exot --dataset trek150 --root data/demo --out "$out/eval" --json "$out/eval.json"
+echo
+echo "per-frame table: $out/results.tsv"
+echo "annotated frames: $out/frames/frame_*.png (green box = on target, red = exit flagged, yellow = ground truth)"
+echo "exit plot: $out/frames/exit_plot.png; evaluation: $out/eval/summary.txt, plots in $out/eval/plots/"

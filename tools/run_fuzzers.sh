@@ -21,7 +21,11 @@ flags+=" -fsanitize-ignorelist=$root/tests/fuzz/ubsan_ignore.txt"  # one known, 
 start=$(date +%s)
 CC=clang CXX=clang++ cmake -S tests/fuzz -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" >/dev/null
-cmake --build "$build" -j"$jobs" --target fuzz_weights_reader fuzz_image_decode 2>&1 | grep -E 'error' || true
+if ! cmake --build "$build" -j"$jobs" --target fuzz_weights_reader fuzz_image_decode >"$build/build.log" 2>&1; then
+  grep -E -m20 'error' "$build/build.log" || tail -20 "$build/build.log"
+  echo "fuzzer build failed; see $build/build.log"
+  exit 1
+fi
 echo "fuzzers built in $(( $(date +%s) - start )) s ($build)"
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:allocator_may_return_null=1}

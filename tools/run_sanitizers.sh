@@ -6,6 +6,9 @@
 #   SAN_BUILD         build directory (default build-asan)
 #   SAN_JOBS          build parallelism (default 2)
 #   SAN_TESTS         ctest -R regex (default: every test)
+#   SAN_EXCLUDE       ctest -E regex (default: the tests whose work is Python only -- the
+#                     converter round trip, the PyTorch model parity and the training smoke
+#                     run; the normal test run covers them, the sanitizers see nothing there)
 #   EXOT_SOAK_FRAMES  frames of the soak test (default here 2000: the sanitized engine is slower)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,7 +17,12 @@ jobs=${SAN_JOBS:-2}
 start=$(date +%s)
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DEXOT_SANITIZE=ON -DEXOT_BUILD_EXAMPLES=OFF \
   -DCMAKE_CXX_FLAGS=-g -DCMAKE_C_FLAGS=-g >/dev/null
-cmake --build "$build" -j"$jobs" 2>&1 | grep -E 'error|warning: .*sanitize' || true
+# A failed build fails the script (the log keeps the details); only errors are printed.
+if ! cmake --build "$build" -j"$jobs" >"$build/build.log" 2>&1; then
+  grep -E -m20 'error' "$build/build.log" || tail -20 "$build/build.log"
+  echo "sanitizer build failed; see $build/build.log"
+  exit 1
+fi
 built=$(date +%s)
 echo "sanitizer build: $(( built - start )) s ($build)"
 
@@ -23,7 +31,8 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$(pwd)/tools/lsan_suppressions.txt:print_suppressions=0}
 export EXOT_SOAK_FRAMES=${EXOT_SOAK_FRAMES:-2000}
 set +e
-(cd "$build" && ctest --output-on-failure -j1 ${SAN_TESTS:+-R "$SAN_TESTS"})
+exclude=${SAN_EXCLUDE-^(convert_roundtrip|torch_model_parity|train_demo_smoke)$}
+(cd "$build" && ctest --output-on-failure -j1 ${SAN_TESTS:+-R "$SAN_TESTS"} ${exclude:+-E "$exclude"})
 rc=$?
 set -e
 echo "sanitizer tests: $(( $(date +%s) - built )) s, exit $rc"

@@ -12,6 +12,8 @@ PACKAGES=(
   libopencv-videoio-dev                      # dynamic build: video files, cameras, --visualize OUT.mp4
   python3-torch python3-numpy                # tools/convert_weights.py and test fixtures (/usr/bin/python3)
   clang libclang-rt-14-dev llvm              # tools/run_fuzzers.sh: libFuzzer, sanitizer runtimes, llvm-symbolizer
+  python3-opencv python3-pil                 # tools/train_demo.py, tools/demo_scenes.py: drawing, crops, JPEG
+  python3-skimage mate-backgrounds           # photographs for the generated belt scenes
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -22,12 +22,14 @@ namespace {
 
 const char* kCalibrateUsage =
     "usage: exot calibrate --weights W.exot --data DIR [--data DIR ...] [--epsilons E1,E2,...] [--halve]\n"
-    "                      [--exit-window W] [--out options.txt] [--threads N]\n"
+    "                      [--exit-window W] [--exit-hold 0|1] [--out options.txt] [--threads N]\n"
     "\n"
     "Each DIR is a sequence folder (frames in DIR/img/ or DIR itself, one x,y,w,h line per frame in\n"
     "groundtruth_rect.txt or groundtruth.txt; w or h <= 0, -1,-1,-1,-1 or NaN = target absent) or a\n"
     "TREK-150 root holding such folders (one level of grouping allowed). Every sequence is tracked from\n"
-    "its first visible ground-truth box.\n"
+    "its first visible ground-truth box. --exit-hold 1 tracks with the hold of the search state\n"
+    "(exit_hold), which compares with the file's exit_threshold: calibrate without it first (the\n"
+    "default), convert with that threshold, then calibrate again with it.\n"
     "\n"
     "1. epsilon: for each value of --epsilons (default 0.0025,0.005,0.01,0.02,0.04,0.08) the mean of\n"
     "   S(x_hat) over the visible frames of each sequence, averaged over sequences; epsilon* = the\n"
@@ -69,7 +71,7 @@ Pooled pool(const std::vector<SequenceScores>& runs) {
 }  // namespace
 
 int cmd_calibrate(int argc, char** argv) {
-    CliArgs a(argc, argv, {"weights", "data", "epsilons", "exit-window", "out", "threads"}, {"halve", "help"});
+    CliArgs a(argc, argv, {"weights", "data", "epsilons", "exit-window", "exit-hold", "out", "threads"}, {"halve", "help"});
     if (a.flag("help")) {
         std::puts(kCalibrateUsage);
         return 0;
@@ -87,6 +89,9 @@ int cmd_calibrate(int argc, char** argv) {
     }
     const bool halve = a.flag("halve");
     const int window_opt = a.integer("exit-window", -1, 1, 1 << 20);
+    // With the hold on, tracking depends on the file's exit_threshold, the value being chosen:
+    // calibrate with --exit-hold 0 first, write that threshold, then again with the hold.
+    const int hold = a.integer("exit-hold", 0, 0, 1);
     set_num_threads(a.integer("threads", default_threads(), 1, 256));
 
     std::vector<Sequence> seqs;
@@ -103,6 +108,7 @@ int cmd_calibrate(int argc, char** argv) {
         TrackerOptions o;
         o.epsilon = eps;
         o.exit_window = window;
+        o.exit_hold = hold;
         ExotTracker tracker(weights, o);
         if (!tracker.exit_aware())
             throw std::runtime_error(weights_path + ": the weights have no OOD head; there is no exit score to calibrate");

@@ -17,6 +17,7 @@ TrackerOptions tracker_options(const CliArgs& a) {
     }
     o.exit_window = a.integer("exit-window", o.exit_window, 1, 1 << 20);
     if (a.has("exit-threshold")) o.exit_threshold = a.number("exit-threshold", 0);
+    o.exit_hold = a.integer("exit-hold", o.exit_hold, 0, 1);
     o.odin = !a.flag("no-odin");
     return o;
 }

@@ -35,6 +35,7 @@
 #include "tracker/exot_tracker.h"
 #include "tracker/line_plot.h"
 #include "tracker/png_writer.h"
+#include "tracker/sequence_runner.h"
 
 namespace exot {
 namespace fs = std::filesystem;
@@ -43,7 +44,8 @@ namespace {
 const char* kEvalUsage =
     "usage: exot eval --weights W.exot --dataset trek150|rmot --root DIR --out DIR [--sequences LIST]\n"
     "                 [--jobs N] [--json FILE] [--upstream-compatible] [--threads N] [--config OPTIONS.txt]\n"
-    "                 [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--no-odin] [--no-plots] [--resume]\n"
+    "                 [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--exit-hold 0|1] [--no-odin]\n"
+    "                 [--no-plots] [--resume]\n"
     "\n"
     "Tracks every sequence from its first visible ground-truth box and writes, per sequence,\n"
     "OUT/<seq>.txt (x,y,w,h per frame), OUT/<seq>_scores.txt (conf,score,score_perturbed,score_avg,exit\n"
@@ -139,34 +141,6 @@ size_t total_frames(const std::vector<const Sequence*>& seqs) {
     size_t n = 0;
     for (const Sequence* s : seqs) n += s->size();
     return n;
-}
-
-// Tracks one sequence from its first visible box; `on_frame` is called after each frame.
-template <class OnFrame>
-SequenceRun run_sequence(ExotTracker& tracker, const Sequence& seq, OnFrame on_frame) {
-    SequenceRun r;
-    r.init_frame = seq.first_present();
-    r.epsilon = tracker.epsilon();
-    r.exit_window = tracker.exit_decision().window();
-    r.exit_threshold = tracker.exit_decision().threshold();
-    const float nan = NAN;
-    try {
-        for (size_t i = 0; i < seq.size(); ++i) {
-            if (i < r.init_frame) {
-                r.add(Box{-1, -1, -1, -1}, nan, nan, nan, nan, -1, 0);
-            } else if (i == r.init_frame) {
-                const FrameResult f = tracker.initialize(load_frame(seq.frames[i]), seq.ground_truth[i]);
-                r.add(f.box, f.conf, nan, nan, nan, 0, f.ms / 1000.0);
-            } else {
-                const FrameResult f = tracker.track(load_frame(seq.frames[i]));
-                r.add(f.box, f.conf, f.score, f.score_perturbed, f.score_avg, f.exit ? 1 : 0, f.ms / 1000.0);
-            }
-            on_frame(i);
-        }
-    } catch (const std::exception& e) {
-        throw std::runtime_error("sequence " + seq.name + ": " + e.what());
-    }
-    return r;
 }
 
 struct Job {
@@ -399,7 +373,7 @@ void write_text(const std::string& path, const std::string& text) {
 int cmd_eval(int argc, char** argv) {
     CliArgs a(argc, argv,
               {"weights", "dataset", "root", "out", "sequences", "jobs", "json", "threads", "config", "epsilon",
-               "exit-window", "exit-threshold", "progress-file"},
+               "exit-window", "exit-threshold", "exit-hold", "progress-file"},
               {"upstream-compatible", "no-plots", "no-odin", "resume", "child", "help"});
     if (a.flag("help")) {
         std::puts(kEvalUsage);
@@ -483,7 +457,7 @@ int cmd_eval(int argc, char** argv) {
         if (!all.empty()) run_in_process(ExotWeights::load(weights_path), opt, todo, "", true);
     } else {
         std::vector<std::string> base = {"eval", "--weights", weights_path, "--dataset", benchmark_name(bench)};
-        for (const char* k : {"config", "epsilon", "exit-window", "exit-threshold"})
+        for (const char* k : {"config", "epsilon", "exit-window", "exit-threshold", "exit-hold"})
             if (a.has(k)) base.push_back(std::string("--") + k), base.push_back(a.str(k));
         if (a.flag("no-odin")) base.push_back("--no-odin");
         const std::string progress_dir = out + "/.progress";

@@ -27,15 +27,22 @@ namespace {
 const char* kTrackUsage =
     "usage: exot track --weights W.exot (--frames DIR|VIDEO | --camera N) [--init x,y,w,h]\n"
     "                  [--out results.tsv] [--jsonl] [--visualize OUT_DIR|OUT.mp4|OUT.avi] [--max-frames N]\n"
-    "                  [--threads N] [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--no-odin]\n"
-    "                  [--config OPTIONS.txt] [--dump DIR] [--replay REF.tsv] [--quiet]\n"
-    "--frames takes a folder of PNG/JPEG frames (name order; --init defaults to DIR/init.txt) or a\n"
-    "video file (dynamic build only); --camera N reads /dev/videoN until --max-frames or Ctrl-C.\n"
+    "                  [--threads N] [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--exit-hold 0|1]\n"
+    "                  [--no-odin]\n"
+    "                  [--config OPTIONS.txt] [--dump DIR] [--replay REF.tsv] [--precision fp32|bf16] [--quiet]\n"
+    "--frames takes a folder of PNG/JPEG frames (name order; --init defaults to DIR/init.txt), a\n"
+    "sequence folder in the TREK-150 layout (DIR/img/, DIR/groundtruth_rect.txt: --init defaults to\n"
+    "its first box) or a video file (dynamic build only); --camera N reads /dev/videoN until\n"
+    "--max-frames or Ctrl-C.\n"
     "At least one output: --out writes results.tsv; --jsonl prints one JSON object per frame on\n"
     "stdout (everything else goes to stderr); --visualize writes annotated frames into a folder\n"
     "(or a .mp4/.avi video) and the exit plot (OUT/exit_plot.png).\n"
     "--config reads odin_epsilon, exit_threshold, exit_window ('key = value' lines, as written by\n"
-    "'exot calibrate --out'); --epsilon, --exit-window and --exit-threshold override it.";
+    "'exot calibrate --out'); --epsilon, --exit-window and --exit-threshold override it.\n"
+    "--exit-hold 1 keeps the search region where the target was last seen on frames scored below\n"
+    "the exit threshold (the file's exit_hold key is the default; upstream EXOT has no hold).\n"
+    "--precision bf16 runs the convolutions and linear layers on bf16 weights and activations with\n"
+    "fp32 sums (AVX512_BF16 only; an error elsewhere); fp32, the default, is the parity mode.";
 
 struct ReplayStats {
     int frames = 0, agree = 0;
@@ -67,13 +74,17 @@ std::vector<Box> ground_truth_beside(const std::string& folder, std::FILE* human
 int cmd_track(int argc, char** argv) {
     CliArgs a(argc, argv,
               {"weights", "frames", "camera", "init", "out", "visualize", "max-frames", "threads", "epsilon",
-               "exit-window", "exit-threshold", "dump", "replay", "config"},
+               "exit-window", "exit-threshold", "exit-hold", "dump", "replay", "config", "precision"},
               {"no-odin", "quiet", "jsonl", "help"});
     if (a.flag("help")) {
         std::puts(kTrackUsage);
         return 0;
     }
     const std::string weights = a.required("weights");
+    Precision precision = Precision::Fp32;
+    if (a.has("precision") && !parse_precision(a.str("precision"), &precision))
+        throw UsageError("--precision must be fp32 or bf16");
+    require_precision(precision);   // before opening the source
     if (a.has("frames") == a.has("camera")) throw UsageError("give exactly one of --frames DIR|VIDEO and --camera N");
     const bool jsonl = a.flag("jsonl");
     if (!a.has("out") && !jsonl && !a.has("visualize"))
@@ -86,17 +97,33 @@ int cmd_track(int argc, char** argv) {
     // With --jsonl stdout carries nothing but the JSON lines.
     std::FILE* human = jsonl ? stderr : stdout;
 
-    std::unique_ptr<FrameSource> source = make_frame_source(a.str("frames"), camera);
+    // A benchmark sequence folder (TREK-150 layout: DIR/img/ and DIR/groundtruth_rect.txt) is
+    // tracked from its frames in img/, starting from the first ground-truth box.
+    std::string frames_arg = a.str("frames"), sequence_dir;
+    if (camera < 0 && std::filesystem::is_directory(frames_arg + "/img") && is_sequence_folder(frames_arg)) {
+        sequence_dir = frames_arg;
+        frames_arg += "/img";
+    }
+    std::unique_ptr<FrameSource> source = make_frame_source(frames_arg, camera);
     Box init;
-    if (a.has("init")) init = parse_box(a.str("init"), "--init");
-    else if (!source->folder().empty()) init = read_init_file(source->folder());
-    else throw UsageError("--init x,y,w,h is required for a video or a camera");
+    if (a.has("init")) {
+        init = parse_box(a.str("init"), "--init");
+    } else if (!sequence_dir.empty()) {
+        const Sequence seq = read_sequence(sequence_dir);
+        if (seq.size() == 0 || !seq.present(0))
+            throw UsageError(sequence_dir + ": the first frame has no ground-truth box; give --init x,y,w,h");
+        init = seq.ground_truth[0];
+    } else if (!source->folder().empty()) {
+        init = read_init_file(source->folder());
+    } else {
+        throw UsageError("--init x,y,w,h is required for a video or a camera");
+    }
     std::fprintf(human, "source: %s\n", source->describe().c_str());
     std::fflush(human);
 
     TrackerOptions o = opt;
     o.keep_intermediates = a.has("dump");
-    ExotTracker tracker(ExotWeights::load(weights), o);
+    ExotTracker tracker(ExotWeights::load(weights, precision), o);
     if (!tracker.exit_aware())
         std::fprintf(stderr, "exot track: note: the weights have no OOD head; tracking without exit-awareness\n");
     ReferenceTable ref;
@@ -109,7 +136,7 @@ int cmd_track(int argc, char** argv) {
     std::vector<Box> truth;
     if (a.has("visualize")) {
         vis = std::make_unique<Visualizer>(a.str("visualize"), source->fps());
-        truth = ground_truth_beside(source->folder(), human);
+        truth = ground_truth_beside(sequence_dir.empty() ? source->folder() : sequence_dir, human);
     }
     if (source->live()) std::signal(SIGINT, on_interrupt);
 
@@ -188,8 +215,8 @@ int cmd_track(int argc, char** argv) {
 
     std::sort(ms.begin(), ms.end());
     const double median = ms.empty() ? 0 : ms[ms.size() / 2];
-    std::fprintf(human, "tracked %zu frames (%zu after initialisation), median frame %.1f ms (%.1f fps), %d threads",
-                 count, ms.size(), median, median > 0 ? 1000.0 / median : 0.0, num_threads());
+    std::fprintf(human, "tracked %zu frames (%zu after initialisation), median frame %.1f ms (%.1f fps), %d threads, %s",
+                 count, ms.size(), median, median > 0 ? 1000.0 / median : 0.0, num_threads(), precision_name(precision));
     if (results) std::fprintf(human, " -> %s", a.str("out").c_str());
     std::fprintf(human, "\n");
     std::fprintf(human, "exit decision: epsilon %g, moving average over %d frames, exit below %g\n", tracker.epsilon(),

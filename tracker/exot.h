@@ -62,12 +62,19 @@ struct Options {
     bool odin = true;  // false: skip the perturbation (faster; score_perturbed = score)
 };
 
+// The arithmetic of the network. FP32 (the default) reproduces the reference's rounding; BF16
+// holds the weights in bfloat16 and rounds the activations entering each convolution and
+// linear layer to it, with fp32 sums (about twice as fast; needs a CPU with AVX512_BF16).
+enum class Precision { FP32, BF16 };
+
 // Loaded, packed weights. Immutable once loaded: any number of Trackers, in any threads,
 // share one Model.
 class Model {
 public:
-    // Reads and verifies a .exot file. Throws std::runtime_error naming the file.
+    // Reads and verifies a .exot file. Throws std::runtime_error naming the file, or saying why
+    // this CPU cannot run the precision.
     static std::shared_ptr<const Model> load(const std::string& path);
+    static std::shared_ptr<const Model> load(const std::string& path, Precision precision);
     ~Model();
     Model(const Model&) = delete;
     Model& operator=(const Model&) = delete;
@@ -78,6 +85,7 @@ public:
     double default_epsilon() const;
     int default_exit_window() const;
     double default_exit_threshold() const;
+    Precision precision() const;
     std::string describe() const;  // one line: sizes, widths, defaults
 
 private:

@@ -63,10 +63,12 @@ struct Model::Impl {
 Model::Model(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Model::~Model() = default;
 
-std::shared_ptr<const Model> Model::load(const std::string& path) {
+std::shared_ptr<const Model> Model::load(const std::string& path) { return load(path, Precision::FP32); }
+
+std::shared_ptr<const Model> Model::load(const std::string& path, Precision precision) {
     auto impl = std::make_unique<Impl>();
     try {
-        impl->weights = ExotWeights::load(path);
+        impl->weights = ExotWeights::load(path, precision == Precision::BF16 ? exot::Precision::Bf16 : exot::Precision::Fp32);
     } catch (const std::runtime_error&) {
         throw;
     } catch (const std::exception& e) {
@@ -82,11 +84,16 @@ double Model::default_epsilon() const { return impl_->weights->cfg.odin_epsilon;
 int Model::default_exit_window() const { return impl_->weights->cfg.exit_window; }
 double Model::default_exit_threshold() const { return impl_->weights->cfg.exit_threshold; }
 
+Precision Model::precision() const {
+    return impl_->weights->precision == exot::Precision::Bf16 ? Precision::BF16 : Precision::FP32;
+}
+
 std::string Model::describe() const {
     const ExotConfig& c = impl_->weights->cfg;
     return c.model + ": search " + std::to_string(c.search_size) + " px, template " + std::to_string(c.template_size) +
            " px, width " + std::to_string(c.hidden_dim) + ", " + std::to_string(c.enc_layers) + "+" +
-           std::to_string(c.dec_layers) + " transformer layers, " + (c.ood_head ? "exit-aware" : "no OOD head");
+           std::to_string(c.dec_layers) + " transformer layers, " + (c.ood_head ? "exit-aware" : "no OOD head") + ", " +
+           precision_name(impl_->weights->precision);
 }
 
 struct Tracker::Impl {

@@ -8,11 +8,13 @@
 
 namespace exot {
 
-std::shared_ptr<const ExotWeights> ExotWeights::load(const std::string& path) {
-    return load(std::make_shared<const WeightsFile>(path));
+std::shared_ptr<const ExotWeights> ExotWeights::load(const std::string& path, Precision precision) {
+    require_precision(precision);
+    return load(std::make_shared<const WeightsFile>(path), precision);
 }
 
-std::shared_ptr<const ExotWeights> ExotWeights::load(std::shared_ptr<const WeightsFile> file) {
+std::shared_ptr<const ExotWeights> ExotWeights::load(std::shared_ptr<const WeightsFile> file, Precision precision) {
+    require_precision(precision);
     auto w = std::make_shared<ExotWeights>();
     w->file = file;
     w->cfg = parse_exot_config(file->config());
@@ -22,6 +24,8 @@ std::shared_ptr<const ExotWeights> ExotWeights::load(std::shared_ptr<const Weigh
     w->corner = load_corner_head(*file, w->cfg, w->store);
     w->confidence = load_confidence_head(*file, w->cfg, w->store);
     if (w->cfg.ood_head) w->ood = load_ood_head(*file, w->cfg, w->store);
+    w->precision = precision;
+    if (precision == Precision::Bf16) convert_to_bf16(w->store);
     return w;
 }
 

@@ -15,6 +15,7 @@
 #include "tracker/layer_store.h"
 #include "tracker/model_config.h"
 #include "tracker/ood_head.h"
+#include "tracker/precision.h"
 #include "tracker/transformer.h"
 
 namespace exot {
@@ -31,10 +32,13 @@ struct ExotWeights {
     CornerHead corner;
     ConfidenceHead confidence;
     OodHeadWeights ood;
+    Precision precision = Precision::Fp32;
 
-    // Verifies the file against its config, folds batch norms and packs every weight.
-    static std::shared_ptr<const ExotWeights> load(const std::string& path);
-    static std::shared_ptr<const ExotWeights> load(std::shared_ptr<const WeightsFile> file);
+    // Verifies the file against its config, folds batch norms and packs every weight, in fp32
+    // or (bf16) then converted; throws when the CPU cannot run the precision (require_precision).
+    static std::shared_ptr<const ExotWeights> load(const std::string& path, Precision precision = Precision::Fp32);
+    static std::shared_ptr<const ExotWeights> load(std::shared_ptr<const WeightsFile> file,
+                                                   Precision precision = Precision::Fp32);
 };
 
 class ExotNetwork {

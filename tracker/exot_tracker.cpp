@@ -48,6 +48,7 @@ ExotTracker::ExotTracker(std::shared_ptr<const ExotWeights> weights, const Track
     : net_(std::move(weights), opt.keep_intermediates), opt_(opt) {
     const ExotConfig& c = net_.config();
     epsilon_ = opt.epsilon >= 0 ? opt.epsilon : c.odin_epsilon;
+    exit_hold_ = opt.exit_hold >= 0 ? opt.exit_hold == 1 : c.exit_hold;
     exit_ = ExitDecision(opt.exit_window >= 1 ? opt.exit_window : c.exit_window,
                          std::isnan(opt.exit_threshold) ? c.exit_threshold : opt.exit_threshold);
     if (const OodHead* ood = net_.ood_head(); ood && opt_.odin) {
@@ -103,6 +104,7 @@ FrameResult ExotTracker::initialize(const Image& frame, const Box& box) {
     // Both template slots start as the initial template.
     set_template(frame, box, 1);
     state_ = box;
+    init_box_ = box;
     frame_id_ = 0;
     exit_.reset();
     initialized_ = true;
@@ -172,11 +174,25 @@ FrameResult ExotTracker::step(const Image& frame, const Box& state, int rule) {
             r.score_avg = static_cast<float>(exit_.add(r.score_perturbed));
         }
         r.exit = exit_.exit();
+        // A box shrunk below 1/16 of the initial area is a sliver of a target leaving the view
+        // (zoom changes alone stay far above that), not a position to re-centre on.
+        const bool collapsed = r.box.w * r.box.h < init_box_.w * init_box_.h / 16.0;
+        if (exit_hold_ && !r.non_finite && (r.score_perturbed < exit_.threshold() || collapsed)) {
+            // Where the target was last seen, at its initial size: while it leaves the view its
+            // visible part (and the predicted box, and with it the search region) shrinks to a
+            // few pixels, from which a returning target could not be found again.
+            r.held = true;
+            const double cx = state.x + 0.5 * state.w, cy = state.y + 0.5 * state.h;
+            const Box held{cx - 0.5 * init_box_.w, cy - 0.5 * init_box_.h, init_box_.w, init_box_.h};
+            r.box = clip_box(held, frame.height, frame.width, 10.0);
+        }
     }
     state_ = r.box;
+    // A forced update (replay, bench) happens even on a held frame; the confidence rule does not.
     const bool update = !r.non_finite &&
                         (rule == kUpdateForced ||
-                         (rule == kUpdateByConfidence && r.frame % c.update_interval == 0 && r.conf > c.update_threshold));
+                         (rule == kUpdateByConfidence && !r.held && r.frame % c.update_interval == 0 &&
+                          r.conf > c.update_threshold));
     r.ood_ms = net_.last_ood_ms();
     if (update) {
         const auto t2 = std::chrono::steady_clock::now();

@@ -21,6 +21,7 @@ struct TrackerOptions {
     double epsilon = -1;        // ODIN step; < 0: the weights file's default
     int exit_window = -1;       // moving-average frames; < 1: the file's default
     double exit_threshold = NAN;  // NaN: the file's default
+    int exit_hold = -1;         // hold the search state on low-score frames: 0 off, 1 on, < 0 the file's default
     bool odin = true;           // run the perturbation (otherwise score_perturbed = score)
     bool keep_intermediates = false;
 };
@@ -40,6 +41,11 @@ struct FrameResult {
     int f_argmax = -1, f_pert_argmax = -1;
     float f_max = 0, h_max = 0, g = 0;
     bool template_updated = false;
+    // exit_hold: the frame's perturbed score was below the exit threshold (or its box had
+    // collapsed below 1/16 of the initial area), so `box` is the held
+    // search state (centred where the crop was, of the initial box's size; the prediction is in
+    // `pred`) and no template update ran.
+    bool held = false;
     // The network produced a NaN or Inf (box, confidence, or an OOD output h, g, f before or
     // after the ODIN step). The frame then carries no measurement: `box` is the box the crop
     // was taken around (the previous state), the template is not updated, the exit decision
@@ -92,6 +98,7 @@ private:
     ExotNetwork net_;
     TrackerOptions opt_;
     double epsilon_ = 0;
+    bool exit_hold_ = false;
     ExitDecision exit_;
     Crop crop_;
     std::vector<uint8_t> feat_mask_;
@@ -102,6 +109,7 @@ private:
     bool odin_ran_ = false;
     TestHooks hooks_;
     Box state_;
+    Box init_box_;  // the initial box: the target's size while exit_hold holds the search state
     int frame_id_ = 0;
     bool initialized_ = false;
 };

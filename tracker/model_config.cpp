@@ -125,6 +125,11 @@ ExotConfig parse_exot_config(const WeightsConfig& cfg) {
         bad(cfg, "odin_version", "must be ori, h or g");
     c.exit_threshold = cfg.f64("exit_threshold");
     c.exit_window = positive_int(cfg, "exit_window", 1 << 20);
+    if (cfg.has("exit_hold")) {
+        const int64_t hold = cfg.i64("exit_hold");
+        if (hold != 0 && hold != 1) bad(cfg, "exit_hold", "must be 0 or 1");
+        c.exit_hold = hold == 1;
+    }
     return c;
 }
 
@@ -147,7 +152,8 @@ std::string describe_config(const ExotConfig& c) {
       << "  normalisation    mean " << join(c.norm_mean) << ", std " << join(c.norm_std) << "\n"
       << "  template update  every " << c.update_interval << " frames when conf > " << c.update_threshold << "\n"
       << "  exit decision    ODIN " << odin_version_name(c.odin_version) << ", epsilon " << c.odin_epsilon
-      << ", exit when the " << c.exit_window << "-frame average < " << c.exit_threshold << "\n";
+      << ", exit when the " << c.exit_window << "-frame average < " << c.exit_threshold
+      << (c.exit_hold ? "; search state held while the frame's score is below it" : "") << "\n";
     return o.str();
 }
 

@@ -44,6 +44,13 @@ struct ExotConfig {
     OdinVersion odin_version = OdinVersion::Ori;
     double exit_threshold = 0.55;
     int exit_window = 20;
+    // Hold the search state on frames whose perturbed score is below exit_threshold or whose
+    // box has collapsed below 1/16 of the initial area: the crop
+    // stays where the target was last seen, at the initial box's size, instead of following a
+    // prediction made without the target (which shrinks the box and drifts it away, so a
+    // returning target falls outside the search region). Not in upstream EXOT; off unless
+    // the file says exit_hold = 1.
+    bool exit_hold = false;
 
     // Derived sizes.
     int backbone_channels() const;       // layer3 outputs (1024 for ResNet-50)

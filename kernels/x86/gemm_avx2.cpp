@@ -20,10 +20,16 @@ inline void epilogue(const float* acc, const GemmTile& t) {
     const __m256 alpha = _mm256_set1_ps(t.alpha);
     const __m256 beta = _mm256_set1_ps(t.beta);
     const __m256 zero = _mm256_setzero_ps();
-    __m256 bias0 = zero, bias1 = zero;
+    __m256 bias0 = zero, bias1 = zero, sc0 = zero, sc1 = zero, sh0 = zero, sh1 = zero;
     if (t.bias) {
         bias0 = _mm256_loadu_ps(t.bias);
         bias1 = _mm256_loadu_ps(t.bias + 8);
+    }
+    if (t.post_scale) {
+        sc0 = _mm256_loadu_ps(t.post_scale);
+        sc1 = _mm256_loadu_ps(t.post_scale + 8);
+        sh0 = _mm256_loadu_ps(t.post_shift);
+        sh1 = _mm256_loadu_ps(t.post_shift + 8);
     }
     for (int r = 0; r < R; ++r) {
         float* c = t.c + r * t.ldc;
@@ -40,6 +46,13 @@ inline void epilogue(const float* acc, const GemmTile& t) {
         if (t.bias) {
             v0 = _mm256_add_ps(v0, bias0);
             v1 = _mm256_add_ps(v1, bias1);
+        }
+        if (t.post_scale) {
+            v0 = _mm256_mul_ps(v0, sc0);
+            v1 = _mm256_mul_ps(v1, sc1);
+            __asm__("" : "+x"(v0), "+x"(v1));   // no fused multiply-add across this point
+            v0 = _mm256_add_ps(v0, sh0);
+            v1 = _mm256_add_ps(v1, sh1);
         }
         if (t.residual) {
             const float* res = t.residual + r * t.ldr;
@@ -96,6 +109,8 @@ void tile(const GemmTile& t) {
         s.c = t.c + j0;
         s.nr = t.nr - j0 < 16 ? t.nr - j0 : 16;
         s.bias = t.bias ? t.bias + j0 : nullptr;
+        s.post_scale = t.post_scale ? t.post_scale + j0 : nullptr;
+        s.post_shift = t.post_shift ? t.post_shift + j0 : nullptr;
         s.residual = t.residual ? t.residual + j0 : nullptr;
         tile16<R>(s);
     }

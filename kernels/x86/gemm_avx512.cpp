@@ -24,10 +24,16 @@ inline void epilogue(const float* acc, const GemmTile& t) {
     const __m512 alpha = _mm512_set1_ps(t.alpha);
     const __m512 beta = _mm512_set1_ps(t.beta);
     const __m512 zero = _mm512_setzero_ps();
-    __m512 bias0 = zero, bias1 = zero;
+    __m512 bias0 = zero, bias1 = zero, sc0 = zero, sc1 = zero, sh0 = zero, sh1 = zero;
     if (t.bias) {
         bias0 = _mm512_maskz_loadu_ps(m0, t.bias);
         bias1 = _mm512_maskz_loadu_ps(m1, t.bias + 16);
+    }
+    if (t.post_scale) {
+        sc0 = _mm512_maskz_loadu_ps(m0, t.post_scale);
+        sc1 = _mm512_maskz_loadu_ps(m1, t.post_scale + 16);
+        sh0 = _mm512_maskz_loadu_ps(m0, t.post_shift);
+        sh1 = _mm512_maskz_loadu_ps(m1, t.post_shift + 16);
     }
     for (int r = 0; r < R; ++r) {
         float* c = t.c + r * t.ldc;
@@ -44,6 +50,13 @@ inline void epilogue(const float* acc, const GemmTile& t) {
         if (t.bias) {
             v0 = _mm512_add_ps(v0, bias0);
             v1 = _mm512_add_ps(v1, bias1);
+        }
+        if (t.post_scale) {
+            v0 = _mm512_mul_ps(v0, sc0);
+            v1 = _mm512_mul_ps(v1, sc1);
+            __asm__("" : "+v"(v0), "+v"(v1));   // no fused multiply-add across this point
+            v0 = _mm512_add_ps(v0, sh0);
+            v1 = _mm512_add_ps(v1, sh1);
         }
         if (t.residual) {
             const float* res = t.residual + r * t.ldr;

@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cstdint>
 
+#include <immintrin.h>
+
 namespace exot {
 namespace gemm_detail {
 
@@ -23,11 +25,15 @@ struct GemmTile {
     float* c = nullptr;
     int64_t ldc = 0;
     int mr = 0, nr = 0;             // valid rows (<= kernel mr) and columns (<= b_stride)
-    // v = alpha * acc (+ beta * C if load_c) (+ bias[j]) (+ residual[r * ldr + j]), relu, store.
+    // v = alpha * acc (+ beta * C if load_c) (+ bias[j]) (then v * post_scale[j] + post_shift[j])
+    // (+ residual[r * ldr + j]), relu, store. The multiply and the add of the affine step are
+    // rounded on their own (a batch norm after the convolution, as PyTorch computes it).
     float alpha = 1.f;
     bool load_c = false;
     float beta = 0.f;
     const float* bias = nullptr;
+    const float* post_scale = nullptr;   // both or neither; only on a sum's last K block
+    const float* post_shift = nullptr;
     const float* residual = nullptr;
     int64_t ldr = 0;
     bool relu = false;
@@ -51,6 +57,14 @@ void set_gemm_blocking(int64_t kc, int64_t mc, int64_t nc, int64_t alias_bytes =
 GemmKernel gemm_kernel_avx512();   // 14 x 32, needs panels of 32
 GemmKernel gemm_kernel_avx2();     // 6 x 16, any panel width that is a multiple of 16
 
+// v * scale + shift with the product rounded before the add: the empty asm keeps a compiler
+// building with -mfma from fusing the two.
+inline float affine_rounded(float v, float scale, float shift) {
+    float p = v * scale;
+    __asm__("" : "+x"(p));
+    return p + shift;
+}
+
 // The epilogue on an accumulator tile held in memory (edge tiles and the portable kernel).
 // acc is [mr][acc_ld]; the tile covers t.mr x t.nr of C.
 inline void store_tile_generic(const float* acc, int acc_ld, const GemmTile& t) {
@@ -61,6 +75,7 @@ inline void store_tile_generic(const float* acc, int acc_ld, const GemmTile& t) 
             float v = t.alpha * acc[r * acc_ld + j];
             if (t.load_c) v += t.beta * c[j];
             if (t.bias) v += t.bias[j];
+            if (t.post_scale) v = affine_rounded(v, t.post_scale[j], t.post_shift[j]);
             if (res) v += res[j];
             if (t.relu) v = std::max(v, 0.f);
             c[j] = v;

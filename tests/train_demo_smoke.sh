@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# tools/train_demo.py end to end at toy size (a few sequences and steps): data, both training
+# stages, export and conversion; the engine must load the result and track with it.
+# Usage: train_demo_smoke.sh SOURCE_DIR OUT_DIR EXOT_BIN
+set -euo pipefail
+src=$1; out=$2; exot=$3
+py=${EXOT_PYTHON:-/usr/bin/python3}
+rm -rf "$out"
+"$py" "$src/tools/train_demo.py" --out "$out" --sequences 4 --steps1 3 --steps2 3 --batch 4
+"$exot" info "$out/exot-s.exot" | grep -q "exot-st (backbone" || { echo "exot info did not read the trained model" >&2; exit 1; }
+"$exot" track --weights "$out/exot-s.exot" --frames "$src/data/demo/belt-01-yellow_bowl" --max-frames 5 \
+  --out "$out/results.tsv" --quiet
+test "$(wc -l < "$out/results.tsv")" -eq 6 || { echo "expected a header and 5 rows in results.tsv" >&2; exit 1; }
+echo "train_demo smoke run ok"

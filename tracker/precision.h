@@ -1,0 +1,25 @@
+// The arithmetic the network's weights are prepared for: fp32 (the default, the parity mode that
+// reproduces PyTorch's rounding) or bf16 (weights held in bfloat16, activations rounded to bf16 as
+// each GEMM stages them, sums and everything outside the GEMMs in fp32; needs AVX512_BF16).
+#pragma once
+
+#include <string>
+
+namespace exot {
+
+struct LayerStore;
+
+enum class Precision { Fp32, Bf16 };
+
+bool parse_precision(const std::string& s, Precision* out);
+const char* precision_name(Precision p);
+
+// Throws std::runtime_error with the reason when this CPU (and the active ISA) cannot run p.
+void require_precision(Precision p);
+
+// Switches every convolution and packed matrix of the store to bf16 (after the model is built,
+// before any graph runs). The input-gradient convolutions of the ODIN step stay fp32: only the
+// sign of the gradient is used, and bf16 would flip the sign of its small components.
+void convert_to_bf16(LayerStore& store);
+
+}  // namespace exot
