@@ -8,11 +8,14 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
-
 option(EXOT_STATIC "Link the exot binary fully statically" OFF)
 option(EXOT_BUILD_TESTS "Build the tests" ON)
 option(EXOT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(EXOT_SANITIZE)
+  set(CMAKE_CXX_FLAGS_RELEASE "-O1 -g -DNDEBUG")  # sanitized builds: fast to compile, readable reports
+else()
+  set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+endif()
 
 # The baseline is plain x86-64: SIMD lives only in kernels/x86/*_avx2.cpp and *_avx512.cpp,
 # compiled with their own flags and chosen at run time, so the binary runs on AVX2-only CPUs.

@@ -149,7 +149,8 @@ TEST_CASE("add, relu and scale_rows are exact on every ISA, including in place a
                 CHECK(std::equal(a2.begin(), a2.end(), out.begin()));
             }
             // scale_rows on odd row lengths, and a shape large enough to be threaded.
-            for (auto [rows, C] : {std::pair<int64_t, int64_t>{1, 1}, {3, 17}, {7, 33}, {5, 256}, {600, 513}}) {
+            for (const auto& shape : {std::pair<int64_t, int64_t>{1, 1}, {3, 17}, {7, 33}, {5, 256}, {600, 513}}) {
+                const int64_t rows = shape.first, C = shape.second;  // not a structured binding: INFO captures them
                 INFO("scale_rows isa=" << std::string(exot::isa_name(isa)) << " rows=" << rows << " C=" << C);
                 const std::vector<float> x = random_values(rows * C, -2, 2, 3), s = random_values(rows, -2, 2, 4);
                 std::vector<float> out(size_t(rows * C) + 1, 42.0f);

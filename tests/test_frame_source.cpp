@@ -37,10 +37,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string& work_dir() {
-    static const std::string d = exot_test::testdata_dir() + "/frame_source_" + std::to_string(::getpid());
-    return d;
-}
+// By value: a function-local static would be destroyed before the static Cleanup runs.
+std::string work_dir() { return exot_test::testdata_dir() + "/frame_source_" + std::to_string(::getpid()); }
 
 struct Cleanup {
     ~Cleanup() { fs::remove_all(work_dir()); }

@@ -15,8 +15,12 @@ cd "$(dirname "$0")/.."
 build=${SAN_BUILD:-build-asan}
 jobs=${SAN_JOBS:-2}
 start=$(date +%s)
+# clang (Debian's, installed by setup_debian.sh for the fuzzers): it compiles the sanitized
+# tree several times faster than GCC at -O3, and its UBSan also checks pointer arithmetic on
+# null (a bug it found in gemm.cpp). CMakeLists.txt builds EXOT_SANITIZE trees at -O1 -g.
+cc=${SAN_CC:-clang}; cxx=${SAN_CXX:-clang++}
 cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release -DEXOT_SANITIZE=ON -DEXOT_BUILD_EXAMPLES=OFF \
-  -DCMAKE_CXX_FLAGS=-g -DCMAKE_C_FLAGS=-g >/dev/null
+  -DCMAKE_C_COMPILER="$cc" -DCMAKE_CXX_COMPILER="$cxx" >/dev/null
 # A failed build fails the script (the log keeps the details); only errors are printed.
 if ! cmake --build "$build" -j"$jobs" >"$build/build.log" 2>&1; then
   grep -E -m20 'error' "$build/build.log" || tail -20 "$build/build.log"

@@ -65,7 +65,7 @@ ValueId add_sum(Graph& g, const std::string& name, ValueId a, ValueId b) {
 
 ValueId add_layer_norm(Graph& g, const std::string& name, ValueId x, const float* gamma, const float* beta,
                        float eps) {
-    const Shape& s = g.shape(x);
+    const Shape s = g.shape(x);  // a copy: g.value() may reallocate the graph's value table
     const ValueId out = g.value(name, s);
     const int64_t rows = s[0], C = s.numel() / s[0];
     Graph* gp = &g;
