@@ -15,25 +15,13 @@ using namespace exot;
 
 namespace {
 
+using exot_test::IsaGuard;
+using exot_test::random_vec;
+
 std::vector<Isa> isas_on_this_cpu() {
     std::vector<Isa> v{Isa::Scalar};
     if (static_cast<int>(best_supported_isa()) >= static_cast<int>(Isa::Avx2)) v.push_back(Isa::Avx2);
     if (best_supported_isa() == Isa::Avx512) v.push_back(Isa::Avx512);
-    return v;
-}
-
-struct IsaGuard {
-    ~IsaGuard() {
-        set_isa_limit(best_supported_isa());
-        set_num_threads(1);
-    }
-};
-
-std::vector<float> random_vec(size_t n, uint32_t seed, float lo = -1.f, float hi = 1.f) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> u(lo, hi);
-    std::vector<float> v(n);
-    for (auto& x : v) x = u(rng);
     return v;
 }
 

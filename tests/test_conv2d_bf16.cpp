@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/test_support.h"
 #include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
 #include "kernels/conv2d_bf16.h"
@@ -19,13 +20,7 @@ using namespace exot;
 
 namespace {
 
-std::vector<float> random_vec(size_t n, uint32_t seed, float lo = -1.f, float hi = 1.f) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> u(lo, hi);
-    std::vector<float> v(n);
-    for (auto& x : v) x = u(rng);
-    return v;
-}
+using exot_test::random_vec;
 
 struct Case {
     Conv2dShape s;

@@ -16,6 +16,9 @@ using namespace exot;
 
 namespace {
 
+using exot_test::IsaGuard;
+using exot_test::random_vec;
+
 std::vector<Isa> isas_on_this_cpu() {
     std::vector<Isa> v{Isa::Scalar};
     if (static_cast<int>(best_supported_isa()) >= static_cast<int>(Isa::Avx2)) v.push_back(Isa::Avx2);
@@ -24,21 +27,6 @@ std::vector<Isa> isas_on_this_cpu() {
 }
 
 // Restores the ISA limit and thread count when a test case ends, even on failure.
-struct IsaGuard {
-    ~IsaGuard() {
-        set_isa_limit(best_supported_isa());
-        set_num_threads(1);
-    }
-};
-
-std::vector<float> random_vec(size_t n, uint32_t seed, float lo = -1.f, float hi = 1.f) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> u(lo, hi);
-    std::vector<float> v(n);
-    for (auto& x : v) x = u(rng);
-    return v;
-}
-
 // Compares rows [0,M) x cols [0,N) of two strided matrices; the bound scales with sqrt(K) and
 // the reference's magnitude, so it stays meaningful for large K yet catches a dropped term.
 void expect_close(const float* got, const float* ref, int64_t M, int64_t N, int64_t ld, int64_t K,

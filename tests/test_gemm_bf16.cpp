@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/test_support.h"
 #include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
 #include "kernels/gemm_bf16.h"
@@ -19,20 +20,8 @@ using namespace exot;
 
 namespace {
 
-struct IsaGuard {
-    ~IsaGuard() {
-        set_isa_limit(best_supported_isa());
-        set_num_threads(1);
-    }
-};
-
-std::vector<float> random_vec(size_t n, uint32_t seed, float lo = -1.f, float hi = 1.f) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> u(lo, hi);
-    std::vector<float> v(n);
-    for (auto& x : v) x = u(rng);
-    return v;
-}
+using exot_test::IsaGuard;
+using exot_test::random_vec;
 
 // The kernels to check: the AVX512_BF16 one where the CPU has it (reported when it does not),
 // and the portable one (the ISA limit lowered to AVX2, or scalar on a CPU without AVX2).

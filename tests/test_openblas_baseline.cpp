@@ -21,13 +21,7 @@ using namespace exot;
 
 namespace {
 
-std::vector<float> random_vec(size_t n, uint32_t seed, float lo = -1.f, float hi = 1.f) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> u(lo, hi);
-    std::vector<float> v(n);
-    for (auto& x : v) x = u(rng);
-    return v;
-}
+using exot_test::random_vec;
 
 // Both results against each other, relative to their scale and the reduction length.
 void expect_close(const std::vector<float>& got, const std::vector<float>& ref, int64_t reduction,

@@ -1,5 +1,10 @@
 #include "tests/test_support.h"
 
+#include <random>
+
+#include "engine/cpu_features.h"
+#include "engine/thread_pool.h"
+
 #include <sys/stat.h>
 
 #include <cmath>
@@ -93,6 +98,19 @@ exot::Image demo_clip_frame(int i) {
     char name[32];
     std::snprintf(name, sizeof name, "/frame_%04d.png", i);
     return exot::load_image(std::string(EXOT_SOURCE_DIR) + "/data/demo_clip" + name);
+}
+
+IsaGuard::~IsaGuard() {
+    exot::set_isa_limit(exot::best_supported_isa());
+    exot::set_num_threads(1);
+}
+
+std::vector<float> random_vec(size_t n, uint32_t seed, float lo, float hi) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(lo, hi);
+    std::vector<float> v(n);
+    for (auto& x : v) x = u(rng);
+    return v;
 }
 
 }  // namespace exot_test

@@ -24,6 +24,13 @@ std::string seed1_weights();
 // The exot binary under test ($EXOT_BIN).
 std::string exot_bin();
 
+// Restores the best ISA and one thread when a kernel test that lowered them ends.
+struct IsaGuard {
+    ~IsaGuard();
+};
+// n uniform values in [lo, hi) from a fixed seed.
+std::vector<float> random_vec(size_t n, uint32_t seed, float lo = -1.f, float hi = 1.f);
+
 // The tiny seeded model the make_tiny_weights test writes (testdata/tiny.exot), loaded once.
 std::shared_ptr<const exot::ExotWeights> tiny_weights();
 // data/demo_clip/frame_NNNN.png and the clip's initial box (its init.txt).
