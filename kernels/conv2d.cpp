@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "kernels/gemm_substitute.h"
 #include "kernels/im2col.h"
@@ -36,6 +37,7 @@ bool is_pointwise(const Conv2dShape& s) { return s.kh == 1 && s.kw == 1 && s.pad
 // How the GEMM gets its A rows (output pixels x kh*kw*cin).
 enum class ConvPath {
     Direct,         // 1x1 stride 1: the input is A
+    Taps,           // kxk over cin = 16n: read per kernel tap from a zero-padded copy of the input
     Generated,      // rows generated per GEMM task (implicit GEMM), no scratch
     Materialised,   // im2col / gather into scratch first, then the GEMM
 };
@@ -46,10 +48,55 @@ enum class ConvPath {
 // is small and a task's block would no longer fit.
 constexpr int64_t kGeneratedMaxK = 1280;
 
-ConvPath conv_path(const Conv2dShape& s) {
+// The tap path needs segments of 16+ channels, and a pixel stride that does not put the 14
+// rows of a tile into one L1 set (4 KiB multiples). bf16 weights stage their A rows in bf16
+// and so keep the row paths. Measured in the search graph (2 threads), the tap path is
+// 10-15% faster than generated or materialised rows from 128 channels up (layer2, layer3,
+// corner head) but 10% slower at 64 (layer1's 80x80 maps, where the padded copy costs more
+// than the row generation it saves), so it starts at 128.
+constexpr int kTapsMinChannels = 128;
+
+bool taps_fit(const Conv2dShape& s) {
+    return !is_pointwise(s) && s.cin % 16 == 0 && s.cin >= kTapsMinChannels &&
+           (static_cast<int64_t>(s.stride) * s.cin * sizeof(float)) % 4096 != 0;
+}
+
+ConvPath row_path(const Conv2dShape& s) {
     if (is_pointwise(s) && s.stride == 1) return ConvPath::Direct;
     const int64_t K = static_cast<int64_t>(s.kh) * s.kw * s.cin;
     return K <= kGeneratedMaxK ? ConvPath::Generated : ConvPath::Materialised;
+}
+
+ConvPath conv_path(const Conv2dLayer& c) {
+    if (taps_fit(c.s) && !c.w.bf16()) return ConvPath::Taps;
+    return row_path(c.s);
+}
+
+// Segment length of the tap path: the K order's channel block (16 in oneDNN's order), or
+// else the largest power of two up to 256 dividing cin (whole taps when cin <= 256).
+int64_t tap_segment(const Conv2dLayer& c) {
+    if (c.cblock > 0) return c.cblock;
+    int64_t seg = 256;
+    while (c.s.cin % seg != 0) seg /= 2;
+    return seg;
+}
+
+// Offset of every K segment from a tile's first input pixel, in the packed weights' K order:
+// (ci / cblock, ky, kx, ci % cblock) or (ky, kx, ci).
+void tap_segment_offsets(const Conv2dLayer& c, int Wp, int64_t seg, std::vector<int64_t>& out) {
+    const int taps = c.s.kh * c.s.kw;
+    const int64_t per_tap = c.s.cin / seg;   // segments of one tap (folded order)
+    const int64_t groups = c.cblock > 0 ? c.s.cin / c.cblock : 1;
+    out.resize(static_cast<size_t>(taps * per_tap * (c.cblock > 0 ? groups : 1)));
+    size_t q = 0;
+    auto tap_offset = [&](int t) { return (static_cast<int64_t>(t / c.s.kw) * Wp + t % c.s.kw) * c.s.cin; };
+    if (c.cblock > 0) {
+        for (int64_t g = 0; g < groups; ++g)
+            for (int t = 0; t < taps; ++t) out[q++] = tap_offset(t) + g * c.cblock;
+    } else {
+        for (int t = 0; t < taps; ++t)
+            for (int64_t j = 0; j < per_tap; ++j) out[q++] = tap_offset(t) + j * seg;
+    }
 }
 
 }  // namespace
@@ -173,8 +220,11 @@ int onednn_1x1_k_block(int cin, int cout, int Ho, int Wo) {
 
 size_t conv2d_scratch_floats(const Conv2dLayer& c, int H, int W) {
     const Im2colGeometry g = geometry(c.s, H, W);
-    if (conv_path(c.s) != ConvPath::Materialised) return 0;
-    return static_cast<size_t>(g.Ho) * g.Wo * static_cast<size_t>(is_pointwise(c.s) ? c.s.cin : g.cols());
+    // Enough for either path of a layer that may still be converted to bf16 after planning.
+    size_t need = taps_fit(c.s) ? static_cast<size_t>(padded_floats(g)) : 0;
+    if (row_path(c.s) == ConvPath::Materialised)
+        need = std::max(need, static_cast<size_t>(g.Ho) * g.Wo * static_cast<size_t>(is_pointwise(c.s) ? c.s.cin : g.cols()));
+    return need;
 }
 
 void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out, const float* residual,
@@ -208,10 +258,27 @@ void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out
         gemm_packed_rows(M, fill, c.w, out, c.s.cout, ep);
         return;
     }
-    switch (conv_path(c.s)) {
+    switch (conv_path(c)) {
         case ConvPath::Direct:
             gemm_packed(M, in, c.s.cin, c.w, out, c.s.cout, ep);
             break;
+        case ConvPath::Taps: {
+            if (!scratch) throw std::invalid_argument("conv2d_nhwc: this convolution needs scratch");
+            pad_nhwc(g, in, scratch);
+            DirectConvA a;
+            a.in = scratch;
+            a.Ho = g.Ho;
+            a.Wo = g.Wo;
+            a.Wp = W + 2 * c.s.pad;
+            a.stride = c.s.stride;
+            a.cin = c.s.cin;
+            a.seg_len = tap_segment(c);
+            thread_local std::vector<int64_t> offsets;   // keeps its capacity across frames
+            tap_segment_offsets(c, a.Wp, a.seg_len, offsets);
+            a.seg_offsets = offsets.data();
+            gemm_packed_direct_conv(a, c.w, out, c.s.cout, ep);
+            break;
+        }
         case ConvPath::Generated: {
             const GemmRowFill fill = [&](int64_t m0, int64_t rows, float* dst, int64_t ld) {
                 if (pointwise) gather_strided_rows(g, in, m0, rows, dst, ld);

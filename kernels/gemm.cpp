@@ -101,8 +101,9 @@ void scalar_tile(const GemmTile& t) {
         float acc[kScalarMr][16] = {};
         const float* b = t.b + j0;
         for (int64_t k = 0; k < t.kc; ++k, b += t.b_stride) {
+            const int64_t ak = t.a_seg ? t.a_seg[k / t.a_seg_len] + k % t.a_seg_len : k;
             for (int r = 0; r < t.mr; ++r) {
-                const float av = t.a[r * t.lda + k];
+                const float av = t.a[r * t.lda + ak];
                 for (int j = 0; j < 16; ++j) acc[r][j] += av * b[j];
             }
         }
@@ -145,7 +146,7 @@ struct BView {
 
 struct Problem {
     int64_t M;
-    const float* A;          // [M, lda], or null when rows come from fill
+    const float* A;          // [M, lda], or null when rows come from fill or conv
     int64_t lda;
     const GemmRowFill* fill;
     BView B;
@@ -153,6 +154,7 @@ struct Problem {
     int64_t ldc;
     float alpha, beta;
     GemmEpilogue ep;
+    const DirectConvA* conv = nullptr;   // A's rows are the output pixels of this convolution
 };
 
 GemmKernel pick_kernel(const BView& b) {
@@ -187,15 +189,31 @@ float* a_stage_buffer(size_t floats) {
     return buf.get();
 }
 
+// Asks for the cache lines of [begin, end) ahead of use (into L2 and L1): the first pass over a
+// weight panel otherwise waits on memory at the rate the hardware prefetcher ramps up, which
+// measured 25-35% slower per node with cold caches than with warm ones.
+inline void prefetch_range(const float* begin, const float* end) {
+    constexpr int64_t kLine = 64 / sizeof(float);
+    const uintptr_t first = reinterpret_cast<uintptr_t>(begin) & ~uintptr_t{63};
+    for (const char* q = reinterpret_cast<const char*>(first); q < reinterpret_cast<const char*>(end); q += 64)
+        __builtin_prefetch(q, 0, 3);
+    (void)kLine;
+}
+
 // The task grid: M tiles split into bm blocks, N panels into bn blocks.
 struct Grid {
     int64_t m_tiles, n_panels, bm, bn;
     int64_t tasks() const { return bm * bn; }
 };
 
-Grid make_grid(int64_t M, int64_t N, int mr, int width, int threads, bool rows_filled) {
+// Direct convolutions tile each output row on its own (a tile's pixels must be equally spaced
+// in the input), in tiles of equal size: a 20-pixel row is two tiles of 10, not 14 + 6.
+int64_t conv_tiles_per_row(const DirectConvA& c, int mr) { return (c.Wo + mr - 1) / mr; }
+
+Grid make_grid(int64_t M, int64_t N, int mr, int width, int threads, bool rows_filled,
+               const DirectConvA* conv = nullptr) {
     Grid g;
-    g.m_tiles = (M + mr - 1) / mr;
+    g.m_tiles = conv ? conv->Ho * conv_tiles_per_row(*conv, mr) : (M + mr - 1) / mr;
     g.n_panels = (N + width - 1) / width;
     const int64_t mc_tiles = std::max<int64_t>(1, g_blocking.mc / mr);
     const int64_t nc_panels = std::max<int64_t>(1, g_blocking.nc / width);
@@ -226,14 +244,16 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
     const int64_t t0 = g.m_tiles * ib / g.bm, t1 = g.m_tiles * (ib + 1) / g.bm;
     const int64_t j0 = g.n_panels * jb / g.bn, j1 = g.n_panels * (jb + 1) / g.bn;
     if (t0 >= t1 || j0 >= j1) return;
-    const int64_t m0 = t0 * mr, rows = std::min<int64_t>(p.M, t1 * mr) - m0;
+    const int64_t m0 = p.conv ? 0 : t0 * mr, rows = p.conv ? 0 : std::min<int64_t>(p.M, t1 * mr) - m0;
 
     // K blocks of equal length (a short last block would pay the C reload for little work),
     // unless the caller fixed them to reproduce a reference's rounding (ep.k_block).
     const bool fixed_blocks = p.ep.k_block > 0;
     const int64_t kc_pref = fixed_blocks ? std::min(p.ep.k_block, K) : g_blocking.kc;
     const int64_t nkb_pref = (K + kc_pref - 1) / kc_pref;
-    const int64_t kc_max = fixed_blocks ? kc_pref : (K + nkb_pref - 1) / nkb_pref;
+    int64_t kc_max = fixed_blocks ? kc_pref : (K + nkb_pref - 1) / nkb_pref;
+    // A direct convolution's blocks are whole segments (the caller's fixed blocks already are).
+    if (p.conv && !fixed_blocks) kc_max = (kc_max + p.conv->seg_len - 1) / p.conv->seg_len * p.conv->seg_len;
     const int64_t kc_first = fixed_blocks && p.ep.k_first > 0 ? std::min(p.ep.k_first, K) : kc_max;
     const int64_t nkb = 1 + (K - kc_first + kc_max - 1) / kc_max;
 
@@ -241,9 +261,10 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
     // filled once for all of K; aliasing strides are copied one K block at a time.
     enum class Stage { None, Copy, Fill } stage = Stage::None;
     if (p.fill) stage = Stage::Fill;
-    else if (rows > 1 && stride_aliases(p.lda)) stage = Stage::Copy;
-    // Generated rows have no A at all (p.A is null: no pointer arithmetic on it).
-    const float* a_base = stage == Stage::Fill ? nullptr : p.A + m0 * p.lda;
+    else if (!p.conv && rows > 1 && stride_aliases(p.lda)) stage = Stage::Copy;
+    // Generated rows and direct convolutions have no A matrix (p.A is null: no pointer
+    // arithmetic on it).
+    const float* a_base = stage == Stage::Fill || p.conv ? nullptr : p.A + m0 * p.lda;
     int64_t a_ld = p.lda;
     float* buf = nullptr;
     if (stage == Stage::Fill) {
@@ -260,17 +281,21 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
     GemmTile t;
     t.b_stride = width;
     t.ldc = p.ldc;
-    t.lda = a_ld;
+    t.lda = p.conv ? static_cast<int64_t>(p.conv->stride) * p.conv->cin : a_ld;
+    const int64_t conv_tpr = p.conv ? conv_tiles_per_row(*p.conv, mr) : 0;
     t.alpha = p.alpha;
     t.ldr = p.ep.ldr;
     t.in_order = p.ep.k_block > 0;
     // With post_scale or residual_after_sum the affine step, residual and relu follow the whole
     // sum: the kernels apply them in registers on the last K block.
     const bool post = p.ep.post_scale != nullptr || p.ep.residual_after_sum;
+    const int64_t n_tiles = t1 - t0;
     for (int64_t kb = 0; kb < nkb; ++kb) {
         const int64_t k0 = kb == 0 ? 0 : kc_first + (kb - 1) * kc_max;
         const int64_t kc = kb == 0 ? kc_first : std::min<int64_t>(kc_max, K - k0);
         const bool first = kb == 0, last = kb == nkb - 1;
+        const int64_t k0_next = k0 + kc;
+        const int64_t kc_next = last ? 0 : std::min<int64_t>(kc_max, K - k0_next);
         int64_t a_k = k0;
         if (stage == Stage::Copy) {
             for (int64_t r = 0; r < rows; ++r)
@@ -284,16 +309,53 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
         for (int64_t j = j0; j < j1; ++j) {
             const int64_t n0 = j * width;
             t.b = p.B.data + j * K * width + k0 * width;
+            // The B slice the next pass will read: the next panel of this K block, or the first
+            // panel of the next block. Fetched a share per tile, while this slice is in use.
+            const float* b_next = nullptr;
+            int64_t b_next_floats = 0;
+            if (j + 1 < j1) {
+                b_next = t.b + K * width;
+                b_next_floats = kc * width;
+            } else if (kc_next > 0) {
+                b_next = p.B.data + j0 * K * width + k0_next * width;
+                b_next_floats = kc_next * width;
+            }
+            // On the last panel of a K block, the A rows of each tile for the next block too.
+            // (Copied blocks: the rows the next copy reads.)
+            const bool prefetch_a = j + 1 == j1 && kc_next > 0 && stage != Stage::Fill && !p.conv;
             t.nr = static_cast<int>(std::min<int64_t>(width, N - n0));
             t.bias = first && p.ep.bias ? p.ep.bias + n0 : nullptr;
             t.post_scale = last && p.ep.post_scale ? p.ep.post_scale + n0 : nullptr;
             t.post_shift = last && p.ep.post_shift ? p.ep.post_shift + n0 : nullptr;
             for (int64_t i = t0; i < t1; ++i) {
-                const int64_t mi = i * mr;
-                t.mr = static_cast<int>(std::min<int64_t>(mr, p.M - mi));
-                t.a = a_base + (mi - m0) * a_ld + a_k;
+                int64_t mi;
+                if (p.conv) {
+                    // Tile (output row oy, pixels [x0, x1)): its first pixel's window in the
+                    // padded input, one segment offset per K step group.
+                    const DirectConvA& cv = *p.conv;
+                    const int64_t oy = i / conv_tpr, q = i % conv_tpr;
+                    const int64_t x0 = cv.Wo * q / conv_tpr, x1 = cv.Wo * (q + 1) / conv_tpr;
+                    mi = oy * cv.Wo + x0;
+                    t.mr = static_cast<int>(x1 - x0);
+                    t.a = cv.in + (oy * cv.stride * cv.Wp + x0 * cv.stride) * cv.cin;
+                    t.a_seg = cv.seg_offsets + k0 / cv.seg_len;
+                    t.a_seg_len = cv.seg_len;
+                } else {
+                    mi = i * mr;
+                    t.mr = static_cast<int>(std::min<int64_t>(mr, p.M - mi));
+                    t.a = a_base + (mi - m0) * a_ld + a_k;
+                }
                 t.c = p.C + mi * p.ldc + n0;
                 t.residual = p.ep.residual && (post ? last : first) ? p.ep.residual + mi * p.ep.ldr + n0 : nullptr;
+                if (b_next) {
+                    const int64_t ti = i - t0;
+                    prefetch_range(b_next + b_next_floats * ti / n_tiles, b_next + b_next_floats * (ti + 1) / n_tiles);
+                }
+                if (prefetch_a)
+                    for (int r = 0; r < t.mr; ++r) {
+                        const float* row = p.A + (mi + r) * p.lda + k0_next;
+                        prefetch_range(row, row + kc_next);
+                    }
                 kern.run(t);
             }
         }
@@ -336,7 +398,7 @@ void run_problem(const Problem& p, bool allow_threads) {
         pool = &global_pool();
         threads = pool->size();
     }
-    const Grid g = make_grid(p.M, p.B.N, kern.mr, p.B.width, threads, p.fill != nullptr);
+    const Grid g = make_grid(p.M, p.B.N, kern.mr, p.B.width, threads, p.fill != nullptr || p.conv, p.conv);
     if (threads <= 1 || g.tasks() == 1) {
         for (int64_t task = 0; task < g.tasks(); ++task) run_task(p, kern, g, task);
         return;
@@ -423,6 +485,21 @@ void gemm_packed_rows(int64_t M, const GemmRowFill& fill, const PackedMatrix& B,
     if (B.bf16()) return gemm_bf16_packed_rows(M, fill, *B.bf16(), C, ldc, ep);
     Problem p{M, nullptr, B.k(), &fill,
               BView{B.empty() ? nullptr : B.panel(0), B.k(), B.n(), B.panel_width(), B.isa()}, C, ldc, 1.f, 0.f, ep};
+    run_problem(p, true);
+}
+
+void gemm_packed_direct_conv(const DirectConvA& a, const PackedMatrix& B, float* C, int64_t ldc,
+                             const GemmEpilogue& ep) {
+    const int64_t M = static_cast<int64_t>(a.Ho) * a.Wo;
+    check_packed_args(M, B, C, ldc, ep);
+    if (B.bf16()) throw std::invalid_argument("gemm_packed_direct_conv: bf16 weights are not supported");
+    if (!a.in || !a.seg_offsets || a.seg_len <= 0 || B.k() % a.seg_len != 0 || a.stride <= 0 || a.cin <= 0)
+        throw std::invalid_argument("gemm_packed_direct_conv: invalid input description");
+    if (ep.k_block > 0 && (ep.k_block % a.seg_len != 0 || (ep.k_first > 0 && ep.k_first % a.seg_len != 0)))
+        throw std::invalid_argument("gemm_packed_direct_conv: K blocks must be whole segments");
+    Problem p{M, nullptr, B.k(), nullptr,
+              BView{B.empty() ? nullptr : B.panel(0), B.k(), B.n(), B.panel_width(), B.isa()}, C, ldc, 1.f, 0.f, ep};
+    p.conv = &a;
     run_problem(p, true);
 }
 

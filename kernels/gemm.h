@@ -107,6 +107,21 @@ using GemmRowFill = std::function<void(int64_t m0, int64_t rows, float* dst, int
 void gemm_packed_rows(int64_t M, const GemmRowFill& fill, const PackedMatrix& B, float* C, int64_t ldc,
                       const GemmEpilogue& ep = {});
 
+// Direct convolution (no im2col): the rows of A are the output pixels of a kh x kw convolution
+// read straight from its zero-padded input. Row (oy, ox), column k is
+//   in[(oy * stride * Wp + ox * stride) * cin + seg_offsets[k / seg_len] + k % seg_len],
+// i.e. K is a sequence of segments of seg_len contiguous input channels, each at the offset
+// of its kernel tap and channel group, in the packed weights' K order. Output pixel (oy, ox)
+// is row oy * Wo + ox of C. K blocks (chosen, or fixed by ep.k_block) are whole segments.
+struct DirectConvA {
+    const float* in = nullptr;   // padded input [Hp, Wp, cin]
+    int Ho = 0, Wo = 0, Wp = 0, stride = 1, cin = 0;
+    const int64_t* seg_offsets = nullptr;   // [K / seg_len]
+    int64_t seg_len = 0;
+};
+void gemm_packed_direct_conv(const DirectConvA& a, const PackedMatrix& B, float* C, int64_t ldc,
+                             const GemmEpilogue& ep = {});
+
 // General GEMM on unpacked operands: C = alpha * A * op(B) + beta * C, where op(B) = B stored
 // [K, N] (row stride ldb), or B^T when trans_b (B stored [N, K], row stride ldb). B is packed
 // on the fly. With beta == 0, C is not read (it may hold garbage or NaN).

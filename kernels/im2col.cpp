@@ -137,4 +137,22 @@ void gather_strided_pixels(const Im2colGeometry& g, const float* in, float* dst)
     });
 }
 
+void pad_nhwc(const Im2colGeometry& g, const float* in, float* padded) {
+    const int Hp = g.H + 2 * g.pad, Wp = g.W + 2 * g.pad;
+    const int64_t row = static_cast<int64_t>(Wp) * g.cin, border = static_cast<int64_t>(g.pad) * g.cin;
+    parallel_range(Hp, min_rows(row), [&](int64_t y0, int64_t y1) {
+        for (int64_t y = y0; y < y1; ++y) {
+            float* d = padded + y * row;
+            const int64_t iy = y - g.pad;
+            if (iy < 0 || iy >= g.H) {
+                std::memset(d, 0, static_cast<size_t>(row) * sizeof(float));
+                continue;
+            }
+            std::memset(d, 0, static_cast<size_t>(border) * sizeof(float));
+            std::memcpy(d + border, in + iy * g.W * g.cin, static_cast<size_t>(g.W) * g.cin * sizeof(float));
+            std::memset(d + border + static_cast<int64_t>(g.W) * g.cin, 0, static_cast<size_t>(border) * sizeof(float));
+        }
+    });
+}
+
 }  // namespace exot

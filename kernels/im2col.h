@@ -39,4 +39,11 @@ void gather_strided_pixels(const Im2colGeometry& g, const float* in, float* dst)
 // Rows [p0, p0 + count) of it into dst with row stride ld, on the calling thread.
 void gather_strided_rows(const Im2colGeometry& g, const float* in, int64_t p0, int64_t count, float* dst, int64_t ld);
 
+// The input with its zero border, [H + 2*pad, W + 2*pad, cin] (the direct convolution reads
+// its kernel windows from it without bounds checks). Parallel over rows on global_pool().
+void pad_nhwc(const Im2colGeometry& g, const float* in, float* padded);
+inline int64_t padded_floats(const Im2colGeometry& g) {
+    return static_cast<int64_t>(g.H + 2 * g.pad) * (g.W + 2 * g.pad) * g.cin;
+}
+
 }  // namespace exot

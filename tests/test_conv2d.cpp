@@ -63,6 +63,11 @@ const ConvCase kConvCases[] = {
     {13, 9, 1, 2, 0, 7, 7},
     {1300, 8, 1, 2, 0, 5, 4},   // 1x1 s2 with K above the generated-rows limit: gathered into scratch
     {150, 70, 3, 1, 1, 6, 6},   // K = 1350: im2col into scratch
+    {128, 40, 3, 1, 1, 7, 16},  // 3x3 over 128+ channels: read per tap from the padded input
+    {256, 33, 3, 2, 1, 9, 30},  // taps, stride 2, 15-pixel rows
+    {128, 20, 3, 1, 1, 3, 1},   // taps, one-pixel rows
+    {144, 17, 3, 1, 0, 6, 31},  // taps without padding, segments of 16 channels
+    {384, 19, 5, 1, 2, 5, 9},   // taps, 5x5, segments of 128 channels
     {6, 11, 3, 1, 0, 7, 9},     // no padding
     {4, 6, 1, 1, 1, 4, 5},      // 1x1 with padding: general path
     {5, 7, 5, 3, 2, 11, 10},    // other kernel/stride

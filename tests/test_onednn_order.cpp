@@ -226,7 +226,10 @@ TEST_CASE("make_conv2d_onednn_order: the documented order exactly, and close to 
         {48, 33, 3, 2, 1, 11, 10, true, true, false, true},   // stride 2, conv bias after the first block
         {3, 17, 7, 2, 3, 19, 17, false, true, false, true},   // the stem: one sequential sum
         {20, 9, 3, 1, 1, 6, 6, false, true, true, false},     // cin not a multiple of 16: one block
-        {160, 18, 3, 1, 1, 5, 6, false, true, true, true},    // K = 1440: im2col materialised first
+        {160, 18, 3, 1, 1, 5, 6, false, true, true, true},    // K = 1440: read per tap from the padded input
+        {128, 40, 3, 2, 1, 17, 16, false, true, true, true},  // taps, stride 2, rows of 8 in two tiles
+        {256, 33, 3, 1, 1, 4, 30, true, true, false, true},   // taps, 30-pixel rows in equal tiles
+        {112, 24, 3, 1, 1, 9, 7, false, true, true, true},    // 112 channels: generated rows
         {176, 24, 1, 1, 0, 12, 12, false, true, true, true},  // 1x1, blocks of 80, 80, 16
         {176, 24, 1, 1, 0, 12, 12, true, false, false, false},   // 1x1 with bias: bias starts the sum
         {48, 40, 1, 2, 0, 13, 11, true, true, false, false},  // strided 1x1 with bias and batch norm

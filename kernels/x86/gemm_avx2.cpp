@@ -75,21 +75,26 @@ void tile16(const GemmTile& t) {
     __m256 c0[R], c1[R];
 #pragma GCC unroll 6
     for (int r = 0; r < R; ++r) c0[r] = c1[r] = _mm256_setzero_ps();
-    const float* a = t.a;
     const int64_t lda = t.lda;
     const float* b = t.b;
     const int64_t bs = t.b_stride;
-    for (int64_t k = 0; k < t.kc; ++k) {
-        const __m256 b0 = _mm256_load_ps(b);
-        const __m256 b1 = _mm256_load_ps(b + 8);
+    // One segment of all of K, or the segments of GemmTile::a_seg.
+    const int64_t segs = t.a_seg ? t.kc / t.a_seg_len : 1;
+    const int64_t seg_len = t.a_seg ? t.a_seg_len : t.kc;
+    for (int64_t s = 0; s < segs; ++s) {
+        const float* a = t.a_seg ? t.a + t.a_seg[s] : t.a;
+        for (int64_t k = 0; k < seg_len; ++k) {
+            const __m256 b0 = _mm256_load_ps(b);
+            const __m256 b1 = _mm256_load_ps(b + 8);
 #pragma GCC unroll 6
-        for (int r = 0; r < R; ++r) {
-            const __m256 av = _mm256_broadcast_ss(a + r * lda);
-            c0[r] = _mm256_fmadd_ps(av, b0, c0[r]);
-            c1[r] = _mm256_fmadd_ps(av, b1, c1[r]);
+            for (int r = 0; r < R; ++r) {
+                const __m256 av = _mm256_broadcast_ss(a + r * lda);
+                c0[r] = _mm256_fmadd_ps(av, b0, c0[r]);
+                c1[r] = _mm256_fmadd_ps(av, b1, c1[r]);
+            }
+            a += 1;
+            b += bs;
         }
-        a += 1;
-        b += bs;
     }
     alignas(32) float acc[R * 16];
 #pragma GCC unroll 6

@@ -84,16 +84,10 @@ inline void finish(__m512 (&c0)[R], __m512 (&c1)[R], const GemmTile& t) {
     epilogue<R>(acc, t);
 }
 
-// A read in place: a[r * lda + k] (broadcasts straight from the rows of A).
+// n steps of k from a (broadcasts straight from the rows of A) and b, one FMA chain per output.
 template <int R>
-void tile(const GemmTile& t) {
-    __m512 c0[R], c1[R];
-#pragma GCC unroll 14
-    for (int r = 0; r < R; ++r) c0[r] = c1[r] = _mm512_setzero_ps();
-    const float* a = t.a;
-    const int64_t lda = t.lda;
-    const float* b = t.b;
-    for (int64_t k = 0; k < t.kc; ++k) {
+inline void accumulate(const float* a, int64_t lda, const float*& b, int64_t n, __m512 (&c0)[R], __m512 (&c1)[R]) {
+    for (int64_t k = 0; k < n; ++k) {
         const __m512 b0 = _mm512_load_ps(b);
         const __m512 b1 = _mm512_load_ps(b + 16);
 #pragma GCC unroll 14
@@ -104,6 +98,21 @@ void tile(const GemmTile& t) {
         }
         a += 1;
         b += kPanel;
+    }
+}
+
+// A read in place: a[r * lda + k], or segment by segment (GemmTile::a_seg).
+template <int R>
+void tile(const GemmTile& t) {
+    __m512 c0[R], c1[R];
+#pragma GCC unroll 14
+    for (int r = 0; r < R; ++r) c0[r] = c1[r] = _mm512_setzero_ps();
+    const float* b = t.b;
+    if (!t.a_seg) {
+        accumulate<R>(t.a, t.lda, b, t.kc, c0, c1);
+    } else {
+        for (int64_t s = 0, n = t.kc / t.a_seg_len; s < n; ++s)
+            accumulate<R>(t.a + t.a_seg[s], t.lda, b, t.a_seg_len, c0, c1);
     }
     finish<R>(c0, c1, t);
 }
@@ -160,10 +169,13 @@ void tile_short(const GemmTile& t) {
 }
 
 void run_tile(const GemmTile& t) {
+    // Segmented A (direct convolutions) keeps one chain even in short tiles: those are only
+    // the narrow edges of tiny feature maps there.
+    const bool one_chain = t.in_order || t.a_seg;
     switch (t.mr) {
-        case 1: t.in_order ? tile<1>(t) : tile_short<1, 4>(t); break;
-        case 2: t.in_order ? tile<2>(t) : tile_short<2, 2>(t); break;
-        case 3: t.in_order ? tile<3>(t) : tile_short<3, 2>(t); break;
+        case 1: one_chain ? tile<1>(t) : tile_short<1, 4>(t); break;
+        case 2: one_chain ? tile<2>(t) : tile_short<2, 2>(t); break;
+        case 3: one_chain ? tile<3>(t) : tile_short<3, 2>(t); break;
         case 4: tile<4>(t); break;
         case 5: tile<5>(t); break;
         case 6: tile<6>(t); break;

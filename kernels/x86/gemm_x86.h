@@ -16,9 +16,14 @@ namespace gemm_detail {
 
 struct GemmTile {
     int64_t kc = 0;                 // K-block length (>= 1)
-    // A read in place: element (r, k) of the tile is a[r * lda + k].
+    // A read in place: element (r, k) of the tile is a[r * lda + k], or, when a_seg is set,
+    // a[r * lda + a_seg[k / a_seg_len] + k % a_seg_len]: K is a run of segments of a_seg_len
+    // contiguous values each at its own offset (a direct convolution reads one segment of
+    // channels per kernel tap straight from the padded input; kc is a multiple of a_seg_len).
     const float* a = nullptr;
     int64_t lda = 0;
+    const int64_t* a_seg = nullptr;
+    int64_t a_seg_len = 0;
     // B panel slice: b[k * b_stride + j], b_stride = the panel width (a multiple of 16).
     const float* b = nullptr;
     int64_t b_stride = 0;
