@@ -55,14 +55,43 @@ void Graph::add_node(const std::string& name, const std::string& kind, std::vect
     stats_.push_back({name, kind, macs, 0.0, 0});
 }
 
+void Graph::reuse_buffer(ValueId out, ValueId in) {
+    if (planned_) throw std::logic_error(name_ + ": reuse_buffer after planning");
+    values_.at(static_cast<size_t>(out));
+    values_.at(static_cast<size_t>(in));
+    reuse_.emplace_back(out, in);
+}
+
 void Graph::plan() {
     if (planned_) return;
     const int end = static_cast<int>(nodes_.size());
+    for (Value& v : values_)
+        if (!v.ext && v.first >= 0 && v.kept) v.last = end;
+    // Buffer reuse: out joins the buffer of in (or of the value in already shares), which then
+    // lives until out's last use. Only where out is born at in's last reader, so nothing reads
+    // in afterwards; an owner whose lifetime an earlier hint already extended is not reused.
+    std::vector<int> own_last(values_.size());
+    for (size_t i = 0; i < values_.size(); ++i) own_last[i] = values_[i].last;
+    std::vector<bool> extended(values_.size(), false);
+    for (const auto& [out, in] : reuse_) {
+        Value& o = values_[static_cast<size_t>(out)];
+        const Value& src = values_[static_cast<size_t>(in)];
+        const ValueId owner = src.shares >= 0 ? src.shares : in;
+        Value& w = values_[static_cast<size_t>(owner)];
+        if (out == in || o.ext || o.first < 0 || o.shares >= 0 || src.ext || src.kept || w.ext || w.kept) continue;
+        if (src.first < 0 || own_last[static_cast<size_t>(in)] != o.first || o.floats > w.floats) continue;
+        if (extended[static_cast<size_t>(owner)] && src.shares < 0) continue;
+        bool owns_others = false;   // out must not already hold other values
+        for (const Value& v : values_) owns_others = owns_others || v.shares == out;
+        if (owns_others) continue;
+        o.shares = owner;
+        w.last = std::max(w.last, o.last);
+        extended[static_cast<size_t>(owner)] = true;
+    }
     std::vector<size_t> order;
     for (size_t i = 0; i < values_.size(); ++i) {
         Value& v = values_[i];
-        if (v.ext || v.first < 0) continue;
-        if (v.kept) v.last = end;
+        if (v.ext || v.first < 0 || v.shares >= 0) continue;
         order.push_back(i);
     }
     // Largest first; each value takes the lowest offset free during its whole lifetime.
@@ -88,6 +117,8 @@ void Graph::plan() {
         total = std::max(total, off + need);
         placed.push_back(i);
     }
+    for (Value& v : values_)
+        if (v.shares >= 0) v.offset = values_[static_cast<size_t>(v.shares)].offset;
     arena_bytes_ = total * sizeof(float);
     arena_ = aligned_alloc_floats(std::max<size_t>(total, 1));
     std::fill(arena_.get(), arena_.get() + std::max<size_t>(total, 1), 0.0f);

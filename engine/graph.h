@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "engine/tensor.h"
@@ -44,6 +45,12 @@ public:
     void add_node(const std::string& name, const std::string& kind, std::vector<ValueId> inputs,
                   std::vector<ValueId> outputs, double macs, std::function<void()> fn);
 
+    // out may take over in's buffer (an op writing its result over an input it reads in the
+    // same pass, e.g. a residual). Honoured at plan() when the node producing out is in's last
+    // reader and in is neither external nor kept; otherwise out gets its own buffer. The op
+    // must be correct either way.
+    void reuse_buffer(ValueId out, ValueId in);
+
     // Assigns arena offsets (greedy by size over lifetime intervals) and allocates once.
     void plan();
     bool planned() const { return planned_; }
@@ -72,6 +79,7 @@ private:
         bool kept = false;
         int first = -1, last = -1;   // node indices defining / last using it
         size_t offset = 0;           // in floats, into the arena
+        ValueId shares = -1;         // set by plan(): lives in this value's buffer (reuse_buffer)
     };
     struct Node {
         std::vector<ValueId> inputs, outputs;
@@ -82,6 +90,7 @@ private:
     std::vector<Value> values_;
     std::vector<Node> nodes_;
     std::vector<NodeStats> stats_;
+    std::vector<std::pair<ValueId, ValueId>> reuse_;   // (out, in) hints
     AlignedPtr arena_;
     size_t arena_bytes_ = 0;
     bool planned_ = false;

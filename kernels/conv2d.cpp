@@ -218,6 +218,36 @@ int onednn_1x1_k_block(int cin, int cout, int Ho, int Wo) {
     return block;
 }
 
+namespace {
+
+// The GEMM epilogue of a convolution, without residual and relu: bias, the batch norm after
+// the sum, and oneDNN's K blocks.
+GemmEpilogue conv_epilogue(const Conv2dLayer& c, const Im2colGeometry& g) {
+    GemmEpilogue ep;
+    ep.bias = c.bias.empty() ? nullptr : c.bias.data();
+    ep.ldr = c.s.cout;
+    if (!c.bn_scale.empty()) {
+        ep.post_scale = c.bn_scale.data();
+        ep.post_shift = c.bn_shift.data();
+    }
+    if (c.onednn_blocks)
+        ep.k_block = is_pointwise(c.s) ? onednn_1x1_k_block(c.s.cin, c.s.cout, g.Ho, g.Wo)
+                                       : (c.cblock > 0 ? static_cast<int64_t>(c.s.kh) * c.s.kw * c.cblock : g.cols());
+    if (c.bias_row) ep.k_first = ep.k_block + 1;   // the bias row starts the first block
+    return ep;
+}
+
+}  // namespace
+
+bool conv2d_residual_may_be_output(const Conv2dLayer& c, int H, int W) {
+    if (c.w.empty()) return false;
+    if (gemm_substitute()) return false;   // the baseline path makes no such promise
+    GemmEpilogue ep = conv_epilogue(c, geometry(c.s, H, W, c.cblock));
+    static const float probe = 0.f;
+    ep.residual = &probe;
+    return gemm_residual_may_be_output(c.w, ep, c.s.cout);
+}
+
 size_t conv2d_scratch_floats(const Conv2dLayer& c, int H, int W) {
     const Im2colGeometry g = geometry(c.s, H, W);
     // Enough for either path of a layer that may still be converted to bf16 after planning.
@@ -235,22 +265,11 @@ void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out
     const Im2colGeometry g = geometry(c.s, H, W, c.cblock);
     const int64_t M = static_cast<int64_t>(g.Ho) * g.Wo;
     const bool pointwise = is_pointwise(c.s);
-    const bool bn_after = !c.bn_scale.empty();
-    GemmEpilogue ep;
-    ep.bias = c.bias.empty() ? nullptr : c.bias.data();
+    GemmEpilogue ep = conv_epilogue(c, g);
     ep.residual = residual;
-    ep.ldr = c.s.cout;
     ep.relu = relu;
-    if (bn_after) {
-        ep.post_scale = c.bn_scale.data();
-        ep.post_shift = c.bn_shift.data();
-    }
-    if (c.onednn_blocks)
-        ep.k_block = pointwise ? onednn_1x1_k_block(c.s.cin, c.s.cout, g.Ho, g.Wo)
-                               : (c.cblock > 0 ? static_cast<int64_t>(c.s.kh) * c.s.kw * c.cblock : g.cols());
     if (c.bias_row) {
         // Rows [1, pixel's channels] against [bias; weights].
-        ep.k_first = ep.k_block + 1;
         const GemmRowFill fill = [&](int64_t m0, int64_t rows, float* dst, int64_t ld) {
             gather_strided_rows(g, in, m0, rows, dst + 1, ld);
             for (int64_t r = 0; r < rows; ++r) dst[r * ld] = 1.f;

@@ -77,6 +77,10 @@ int onednn_1x1_k_block(int cin, int cout, int Ho, int Wo);
 // whenever the im2col rows are generated inside the GEMM).
 size_t conv2d_scratch_floats(const Conv2dLayer& c, int H, int W);
 
+// Whether conv2d_nhwc may write its output over its residual (residual == out) for an H x W
+// input: true when the residual is read in the same store that first writes each output.
+bool conv2d_residual_may_be_output(const Conv2dLayer& c, int H, int W);
+
 // in [H, W, cin] -> out [Ho, Wo, cout], zero padding; residual [Ho*Wo, cout] or null is added
 // before the relu. Runs on global_pool() (parallel im2col, then the threaded GEMM).
 void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out, const float* residual,

@@ -236,6 +236,22 @@ Grid make_grid(int64_t M, int64_t N, int mr, int width, int threads, bool rows_f
     return g;
 }
 
+// K blocks of equal length (a short last block would pay the C reload for little work),
+// unless the caller fixed them to reproduce a reference's rounding (ep.k_block); chosen
+// blocks are whole multiples of `granule` (a direct convolution's segment).
+struct KBlocks {
+    int64_t first, max, count;
+};
+KBlocks k_blocks(int64_t K, const GemmEpilogue& ep, int64_t granule) {
+    const bool fixed_blocks = ep.k_block > 0;
+    const int64_t kc_pref = fixed_blocks ? std::min(ep.k_block, K) : g_blocking.kc;
+    const int64_t nkb_pref = (K + kc_pref - 1) / kc_pref;
+    int64_t kc_max = fixed_blocks ? kc_pref : (K + nkb_pref - 1) / nkb_pref;
+    if (!fixed_blocks) kc_max = (kc_max + granule - 1) / granule * granule;
+    const int64_t kc_first = fixed_blocks && ep.k_first > 0 ? std::min(ep.k_first, K) : std::min(kc_max, K);
+    return KBlocks{kc_first, kc_max, 1 + (K - kc_first + kc_max - 1) / kc_max};
+}
+
 void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t task) {
     const int mr = kern.mr;
     const int width = p.B.width;
@@ -246,16 +262,8 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
     if (t0 >= t1 || j0 >= j1) return;
     const int64_t m0 = p.conv ? 0 : t0 * mr, rows = p.conv ? 0 : std::min<int64_t>(p.M, t1 * mr) - m0;
 
-    // K blocks of equal length (a short last block would pay the C reload for little work),
-    // unless the caller fixed them to reproduce a reference's rounding (ep.k_block).
-    const bool fixed_blocks = p.ep.k_block > 0;
-    const int64_t kc_pref = fixed_blocks ? std::min(p.ep.k_block, K) : g_blocking.kc;
-    const int64_t nkb_pref = (K + kc_pref - 1) / kc_pref;
-    int64_t kc_max = fixed_blocks ? kc_pref : (K + nkb_pref - 1) / nkb_pref;
-    // A direct convolution's blocks are whole segments (the caller's fixed blocks already are).
-    if (p.conv && !fixed_blocks) kc_max = (kc_max + p.conv->seg_len - 1) / p.conv->seg_len * p.conv->seg_len;
-    const int64_t kc_first = fixed_blocks && p.ep.k_first > 0 ? std::min(p.ep.k_first, K) : kc_max;
-    const int64_t nkb = 1 + (K - kc_first + kc_max - 1) / kc_max;
+    const KBlocks kbs = k_blocks(K, p.ep, p.conv ? p.conv->seg_len : 1);
+    const int64_t kc_max = kbs.max, kc_first = kbs.first, nkb = kbs.count;
 
     // Where row m, column k of A is read: a_base[(m - m0) * a_ld + k - a_k0]. Generated rows are
     // filled once for all of K; aliasing strides are copied one K block at a time.
@@ -414,8 +422,9 @@ void check_packed_args(int64_t M, const PackedMatrix& B, float* C, int64_t ldc, 
     if (ep.residual && ep.ldr < B.n()) throw std::invalid_argument("gemm_packed: residual ldr < N");
     if ((ep.post_scale == nullptr) != (ep.post_shift == nullptr))
         throw std::invalid_argument("gemm_packed: post_scale and post_shift go together");
-    if ((ep.post_scale || ep.residual_after_sum) && ep.residual && ep.residual == C)
-        throw std::invalid_argument("gemm_packed: with post_scale or residual_after_sum the residual may not be C");
+    if (ep.residual == C && !gemm_residual_may_be_output(B, ep, ldc))
+        throw std::invalid_argument("gemm_packed: the residual may be C only with ldr == ldc, and with post_scale or "
+                                    "residual_after_sum only when K is summed in one block");
 }
 
 void packed_impl(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,
@@ -486,6 +495,14 @@ void gemm_packed_rows(int64_t M, const GemmRowFill& fill, const PackedMatrix& B,
     Problem p{M, nullptr, B.k(), &fill,
               BView{B.empty() ? nullptr : B.panel(0), B.k(), B.n(), B.panel_width(), B.isa()}, C, ldc, 1.f, 0.f, ep};
     run_problem(p, true);
+}
+
+bool gemm_residual_may_be_output(const PackedMatrix& B, const GemmEpilogue& ep, int64_t ldc) {
+    if (ep.ldr != ldc) return false;
+    if (B.bf16()) return gemm_bf16_residual_may_be_output(*B.bf16(), ep);
+    // The residual joins the first K block's store, or the last one, which is then the only one.
+    if (!ep.post_scale && !ep.residual_after_sum) return true;
+    return B.k() == 0 || k_blocks(B.k(), ep, 1).count == 1;
 }
 
 void gemm_packed_direct_conv(const DirectConvA& a, const PackedMatrix& B, float* C, int64_t ldc,

@@ -122,6 +122,11 @@ struct DirectConvA {
 void gemm_packed_direct_conv(const DirectConvA& a, const PackedMatrix& B, float* C, int64_t ldc,
                              const GemmEpilogue& ep = {});
 
+// Whether ep.residual may be C itself (updated in place) for a product with these weights:
+// the residual has to be read in the store that first overwrites C, so it must join the first
+// K block (no post_scale / residual_after_sum) or K must be summed in one block; and ldr == ldc.
+bool gemm_residual_may_be_output(const PackedMatrix& B, const GemmEpilogue& ep, int64_t ldc);
+
 // General GEMM on unpacked operands: C = alpha * A * op(B) + beta * C, where op(B) = B stored
 // [K, N] (row stride ldb), or B^T when trans_b (B stored [N, K], row stride ldb). B is packed
 // on the fly. With beta == 0, C is not read (it may hold garbage or NaN).

@@ -313,11 +313,17 @@ void check_args(int64_t M, const PackedBf16& B, float* C, int64_t ldc, const Gem
     if (ep.residual && ep.ldr < B.n) throw std::invalid_argument("gemm_bf16: residual ldr < N");
     if ((ep.post_scale == nullptr) != (ep.post_shift == nullptr))
         throw std::invalid_argument("gemm_bf16: post_scale and post_shift go together");
-    if ((ep.post_scale || ep.residual_after_sum) && ep.residual && ep.residual == C)
-        throw std::invalid_argument("gemm_bf16: with post_scale or residual_after_sum the residual may not be C");
+    if (ep.residual && ep.residual == C && !gemm_bf16_residual_may_be_output(B, ep))
+        throw std::invalid_argument("gemm_bf16: with post_scale or residual_after_sum the residual may be C only "
+                                    "when K is summed in one block");
 }
 
 }  // namespace
+
+bool gemm_bf16_residual_may_be_output(const PackedBf16& B, const GemmEpilogue& ep) {
+    if (!ep.post_scale && !ep.residual_after_sum) return true;
+    return B.k_pairs <= g_blocking.kc_pairs;
+}
 
 void gemm_bf16_detail::set_gemm_bf16_blocking(int64_t kc_pairs, int64_t mc, int64_t nc) {
     if (kc_pairs > 0) g_blocking.kc_pairs = kc_pairs;

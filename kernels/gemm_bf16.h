@@ -61,6 +61,9 @@ void gemm_bf16_packed(int64_t M, const float* A, int64_t lda, const PackedBf16& 
 void gemm_bf16_packed_rows(int64_t M, const GemmRowFill& fill, const PackedBf16& B, float* C, int64_t ldc,
                            const GemmEpilogue& ep);
 
+// gemm_residual_may_be_output (gemm.h) for bf16 weights (ldr == ldc checked by the caller).
+bool gemm_bf16_residual_may_be_output(const PackedBf16& B, const GemmEpilogue& ep);
+
 // Test reference: A and B rounded to bf16 (bf16_round), the products summed in double, then the
 // epilogue in the documented order. B given as [K, N] (row stride ldb), already in fp32.
 void gemm_bf16_reference(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const float* B, int64_t ldb,

@@ -268,11 +268,19 @@ TEST_CASE("bf16 gemm: K = 0, M = 0 and bad arguments") {
     gemm_packed(0, nullptr, 3, P, C.data(), 8);   // nothing to do
     CHECK_THROWS_AS(gemm_packed(4, A.data(), 2, P, C.data(), 8), std::invalid_argument);  // lda < K
     CHECK_THROWS_AS(gemm_packed(4, A.data(), 3, P, C.data(), 7), std::invalid_argument);  // ldc < N
+    // The residual after the sum may be C only when K is one block (here: 2 pairs), and never
+    // with another row stride.
     GemmEpilogue alias;
     alias.residual = C.data();
     alias.ldr = 8;
     alias.residual_after_sum = true;
-    CHECK_THROWS_AS(gemm_packed(4, A.data(), 3, P, C.data(), 8, alias), std::invalid_argument);
+    CHECK(gemm_residual_may_be_output(P, alias, 8));
+    CHECK_FALSE(gemm_residual_may_be_output(P, alias, 9));
+    const std::vector<float> wide = random_vec(size_t(2000 * 8), 31);
+    const PackedMatrix Pk = pack_weights_kn_bf16(wide.data(), 2000, 8, 8);
+    const std::vector<float> Ak(4 * 2000, 1.f);
+    CHECK_FALSE(gemm_residual_may_be_output(Pk, alias, 8));
+    CHECK_THROWS_AS(gemm_packed(4, Ak.data(), 2000, Pk, C.data(), 8, alias), std::invalid_argument);
     // Ones are exact in bf16: the sum is exactly K + bias.
     gemm_packed(4, A.data(), 3, P, C.data(), 8, ep);
     for (float v : C) CHECK(bits(v) == bits(5.f));

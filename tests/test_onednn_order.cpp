@@ -113,22 +113,54 @@ TEST_CASE("gemm with fixed K blocks: each block summed in order from zero, then 
     }
 }
 
-TEST_CASE("gemm rejects a lone post_scale, and the residual in C when it comes after the sum") {
+TEST_CASE("gemm rejects a lone post_scale, and the residual in C when it comes after a sum of several blocks") {
     const std::vector<float> A(4, 1.f), Bw(4, 1.f), sc(2, 1.f);
     std::vector<float> C(4);
     const PackedMatrix B = pack_weights(Bw.data(), 2, 2, 2);
     GemmEpilogue ep;
     ep.post_scale = sc.data();
     CHECK_THROWS_AS(gemm_packed(2, A.data(), 2, B, C.data(), 2, ep), std::invalid_argument);
-    ep.post_shift = sc.data();
-    ep.residual = C.data();
-    ep.ldr = 2;
-    CHECK_THROWS_AS(gemm_packed(2, A.data(), 2, B, C.data(), 2, ep), std::invalid_argument);
+
+    // K = 300 is summed in several blocks (chosen, or fixed at 128): the residual would be
+    // overwritten by the first block's partial sum before the last block reads it.
+    const int64_t M = 5, N = 3, K = 300;
+    const std::vector<float> A2 = random_vec(size_t(M * K), 21), W2 = random_vec(size_t(N * K), 22);
+    const std::vector<float> scale = random_vec(size_t(N), 23, 0.5f, 2.f), shift = random_vec(size_t(N), 24);
+    const PackedMatrix B2 = pack_weights(W2.data(), N, K, K);
+    std::vector<float> R = random_vec(size_t(M * N), 25);
+    GemmEpilogue post;
+    post.post_scale = scale.data();
+    post.post_shift = shift.data();
+    post.residual = R.data();
+    post.ldr = N;
+    CHECK_FALSE(gemm_residual_may_be_output(B2, post, N));
+    CHECK_THROWS_AS(gemm_packed(M, A2.data(), K, B2, R.data(), N, post), std::invalid_argument);
+    post.k_block = 128;
+    CHECK_THROWS_AS(gemm_packed(M, A2.data(), K, B2, R.data(), N, post), std::invalid_argument);
     GemmEpilogue after;
-    after.residual = C.data();
-    after.ldr = 2;
+    after.residual = R.data();
+    after.ldr = N;
     after.residual_after_sum = true;
-    CHECK_THROWS_AS(gemm_packed(2, A.data(), 2, B, C.data(), 2, after), std::invalid_argument);
+    CHECK_THROWS_AS(gemm_packed(M, A2.data(), K, B2, R.data(), N, after), std::invalid_argument);
+    // A different row stride never aliases safely.
+    GemmEpilogue plain;
+    plain.residual = R.data();
+    plain.ldr = N + 1;
+    CHECK_FALSE(gemm_residual_may_be_output(B2, plain, N));
+
+    // In one block (k_block >= K) the update in place equals the out-of-place result bit for bit.
+    for (bool relu : {false, true}) {
+        post.k_block = 512;
+        post.relu = relu;
+        CHECK(gemm_residual_may_be_output(B2, post, N));
+        std::vector<float> out(size_t(M * N));
+        gemm_packed(M, A2.data(), K, B2, out.data(), N, post);
+        std::vector<float> in_place = R;
+        GemmEpilogue same = post;
+        same.residual = in_place.data();
+        gemm_packed(M, A2.data(), K, B2, in_place.data(), N, same);
+        CHECK(count_mismatches(in_place, out) == 0);
+    }
 }
 
 TEST_CASE("im2col in the channel-blocked order") {

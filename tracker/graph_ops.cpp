@@ -19,6 +19,9 @@ FeatureMap add_conv(Graph& g, const std::string& name, const Conv2dLayer& conv, 
     if (residual >= 0) inputs.push_back(residual);
     std::vector<ValueId> outputs{out.id};
     if (scratch >= 0) outputs.push_back(scratch);
+    // The residual (a block's input or its downsampled copy) is dead after this node: writing
+    // the output over it saves a buffer's worth of memory traffic in the memory-bound 1x1s.
+    if (residual >= 0 && conv2d_residual_may_be_output(conv, in.h, in.w)) g.reuse_buffer(out.id, residual);
     const double macs = double(out.h) * out.w * s.cout * s.cin * s.kh * s.kw;
     const Conv2dLayer* c = &conv;
     const FeatureMap src = in;
