@@ -5,6 +5,9 @@
 #include <string>
 #include <vector>
 
+#include "engine/cpu_features.h"
+#include "engine/thread_pool.h"
+#include "kernels/gemm_bf16.h"
 #include "kernels/gemm_substitute.h"
 #include "kernels/im2col.h"
 
@@ -67,9 +70,32 @@ ConvPath row_path(const Conv2dShape& s) {
     return K <= kGeneratedMaxK ? ConvPath::Generated : ConvPath::Materialised;
 }
 
+// bf16 weights take the tap path too (from a bf16 copy of the padded input) when the
+// AVX512_BF16 kernel runs; the portable bf16 kernel keeps the staged rows.
 ConvPath conv_path(const Conv2dLayer& c) {
-    if (taps_fit(c.s) && !c.w.bf16()) return ConvPath::Taps;
+    if (taps_fit(c.s) && (!c.w.bf16() || bf16_available())) return ConvPath::Taps;
     return row_path(c.s);
+}
+
+// The padded input in bf16 (rounded as the staged rows of the bf16 GEMM are):
+// [H + 2*pad, W + 2*pad, cin] elements.
+void pad_nhwc_bf16(const Im2colGeometry& g, const float* in, uint16_t* padded) {
+    const int Hp = g.H + 2 * g.pad, Wp = g.W + 2 * g.pad;
+    const int64_t row = static_cast<int64_t>(Wp) * g.cin, border = static_cast<int64_t>(g.pad) * g.cin;
+    const int64_t interior = static_cast<int64_t>(g.W) * g.cin;
+    parallel_range(Hp, std::max<int64_t>(1, 16384 / row), [&](int64_t y0, int64_t y1) {
+        for (int64_t y = y0; y < y1; ++y) {
+            uint16_t* d = padded + y * row;
+            const int64_t iy = y - g.pad;
+            if (iy < 0 || iy >= g.H) {
+                std::fill(d, d + row, uint16_t{0});
+                continue;
+            }
+            std::fill(d, d + border, uint16_t{0});
+            bf16_convert_rows(in + iy * interior, interior, 1, interior, d + border, interior);
+            std::fill(d + border + interior, d + row, uint16_t{0});
+        }
+    });
 }
 
 // Segment length of the tap path: the K order's channel block (16 in oneDNN's order), or
@@ -283,9 +309,16 @@ void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out
             break;
         case ConvPath::Taps: {
             if (!scratch) throw std::invalid_argument("conv2d_nhwc: this convolution needs scratch");
-            pad_nhwc(g, in, scratch);
             DirectConvA a;
-            a.in = scratch;
+            if (c.w.bf16()) {
+                // Half the floats of the fp32 copy the scratch is sized for.
+                uint16_t* padded = reinterpret_cast<uint16_t*>(scratch);
+                pad_nhwc_bf16(g, in, padded);
+                a.in_bf16 = padded;
+            } else {
+                pad_nhwc(g, in, scratch);
+                a.in = scratch;
+            }
             a.Ho = g.Ho;
             a.Wo = g.Wo;
             a.Wp = W + 2 * c.s.pad;

@@ -508,8 +508,8 @@ bool gemm_residual_may_be_output(const PackedMatrix& B, const GemmEpilogue& ep, 
 void gemm_packed_direct_conv(const DirectConvA& a, const PackedMatrix& B, float* C, int64_t ldc,
                              const GemmEpilogue& ep) {
     const int64_t M = static_cast<int64_t>(a.Ho) * a.Wo;
+    if (B.bf16()) return gemm_bf16_direct_conv(a, *B.bf16(), C, ldc, ep);
     check_packed_args(M, B, C, ldc, ep);
-    if (B.bf16()) throw std::invalid_argument("gemm_packed_direct_conv: bf16 weights are not supported");
     if (!a.in || !a.seg_offsets || a.seg_len <= 0 || B.k() % a.seg_len != 0 || a.stride <= 0 || a.cin <= 0)
         throw std::invalid_argument("gemm_packed_direct_conv: invalid input description");
     if (ep.k_block > 0 && (ep.k_block % a.seg_len != 0 || (ep.k_first > 0 && ep.k_first % a.seg_len != 0)))

@@ -115,6 +115,7 @@ void gemm_packed_rows(int64_t M, const GemmRowFill& fill, const PackedMatrix& B,
 // is row oy * Wo + ox of C. K blocks (chosen, or fixed by ep.k_block) are whole segments.
 struct DirectConvA {
     const float* in = nullptr;   // padded input [Hp, Wp, cin]
+    const uint16_t* in_bf16 = nullptr;   // the same in bf16, read instead for bf16 weights
     int Ho = 0, Wo = 0, Wp = 0, stride = 1, cin = 0;
     const int64_t* seg_offsets = nullptr;   // [K / seg_len]
     int64_t seg_len = 0;

@@ -113,8 +113,9 @@ void portable_tile(const Bf16Tile& t) {
     float acc[kPortableMr][w] = {};
     for (int64_t p = 0; p < t.kp; ++p) {
         const uint32_t* b = t.b + p * w;
+        const int64_t ap = t.a_seg ? t.a_seg[p / t.a_seg_pairs] / 2 + p % t.a_seg_pairs : p;
         for (int r = 0; r < t.mr; ++r) {
-            const uint32_t a = t.a[r * t.lda + p];   // may alias the bf16 elements
+            const uint32_t a = t.a[r * t.lda + ap];   // may alias the bf16 elements
             const float a0 = lo_half(a), a1 = hi_half(a);
             for (int j = 0; j < w; ++j) acc[r][j] += a0 * lo_half(b[j]) + a1 * hi_half(b[j]);
         }
@@ -143,13 +144,14 @@ Blocking g_blocking;
 
 struct Problem {
     int64_t M;
-    const float* A;          // [M, lda], or null when rows come from fill
+    const float* A;          // [M, lda], or null when rows come from fill or conv
     int64_t lda;
     const GemmRowFill* fill;
     const PackedBf16* B;
     float* C;
     int64_t ldc;
     GemmEpilogue ep;
+    const DirectConvA* conv = nullptr;   // A's rows are the output pixels of this convolution
 };
 
 template <typename T>
@@ -187,10 +189,13 @@ struct Grid {
     int64_t tasks() const { return bm * bn; }
 };
 
-Grid make_grid(int64_t M, int64_t N, int mr, int threads, bool rows_filled) {
+// Direct convolutions tile each output row on its own, in tiles of equal size (as in gemm.cpp).
+int64_t conv_tiles_per_row(const DirectConvA& c, int mr) { return (c.Wo + mr - 1) / mr; }
+
+Grid make_grid(int64_t M, int64_t N, int mr, int threads, bool rows_filled, const DirectConvA* conv = nullptr) {
     constexpr int w = PackedBf16::kWidth;
     Grid g;
-    g.m_tiles = (M + mr - 1) / mr;
+    g.m_tiles = conv ? conv->Ho * conv_tiles_per_row(*conv, mr) : (M + mr - 1) / mr;
     g.n_panels = (N + w - 1) / w;
     const int64_t mc_tiles = std::max<int64_t>(1, g_blocking.mc / mr);
     const int64_t nc_panels = std::max<int64_t>(1, g_blocking.nc / w);
@@ -219,14 +224,16 @@ void run_task(const Problem& p, const Bf16Kernel& kern, const Grid& g, int64_t t
     const int64_t t0 = g.m_tiles * ib / g.bm, t1 = g.m_tiles * (ib + 1) / g.bm;
     const int64_t j0 = g.n_panels * jb / g.bn, j1 = g.n_panels * (jb + 1) / g.bn;
     if (t0 >= t1 || j0 >= j1) return;
-    const int64_t m0 = t0 * mr, rows = std::min<int64_t>(p.M, t1 * mr) - m0;
+    const int64_t m0 = p.conv ? 0 : t0 * mr, rows = p.conv ? 0 : std::min<int64_t>(p.M, t1 * mr) - m0;
 
     // Stage the task's rows in bf16, all of K (generated rows are filled a tile at a time, so
-    // the fp32 rows stay in L1).
-    const int64_t a_ld = staged_stride(KP);
-    Bf16Pair* a = a_words_buffer(static_cast<size_t>(rows * a_ld));
+    // the fp32 rows stay in L1). A direct convolution reads its bf16 input in place.
+    const int64_t a_ld = p.conv ? 0 : staged_stride(KP);
+    Bf16Pair* a = p.conv ? nullptr : a_words_buffer(static_cast<size_t>(rows * a_ld));
     uint16_t* a16 = reinterpret_cast<uint16_t*>(a);
-    if (p.fill) {
+    if (p.conv) {
+        // nothing to stage
+    } else if (p.fill) {
         const int64_t f_ld = (K + 15) / 16 * 16 + 16;
         float* f = fill_buffer(static_cast<size_t>(mr * f_ld));
         for (int64_t r0 = 0; r0 < rows; r0 += mr) {
@@ -239,20 +246,23 @@ void run_task(const Problem& p, const Bf16Kernel& kern, const Grid& g, int64_t t
     }
 
     // K blocks of equal length.
+    // (Whole segments for a direct convolution.)
+    const int64_t seg_pairs = p.conv ? p.conv->seg_len / 2 : 1;
     const int64_t nkb = (KP + g_blocking.kc_pairs - 1) / g_blocking.kc_pairs;
-    const int64_t kcp = (KP + nkb - 1) / nkb;
+    const int64_t kcp = ((KP + nkb - 1) / nkb + seg_pairs - 1) / seg_pairs * seg_pairs;
     const GemmEpilogue& ep = p.ep;
     const bool res_last = ep.residual && (ep.post_scale || ep.residual_after_sum);
     Bf16Tile t;
-    t.lda = a_ld;
+    t.lda = p.conv ? static_cast<int64_t>(p.conv->stride) * p.conv->cin / 2 : a_ld;
+    const int64_t conv_tpr = p.conv ? conv_tiles_per_row(*p.conv, mr) : 0;
     t.ldc = p.ldc;
     t.ldr = ep.ldr;
     t.relu = ep.relu;
-    for (int64_t kb = 0; kb < nkb; ++kb) {
+    for (int64_t kb = 0; kb * kcp < KP; ++kb) {
         const int64_t p0 = kb * kcp;
         t.kp = std::min(kcp, KP - p0);
         t.first = kb == 0;
-        t.last = kb == nkb - 1;
+        t.last = p0 + t.kp >= KP;
         for (int64_t j = j0; j < j1; ++j) {
             const int64_t n0 = j * w;
             t.b = p.B->panel(j) + p0 * w;
@@ -261,9 +271,21 @@ void run_task(const Problem& p, const Bf16Kernel& kern, const Grid& g, int64_t t
             t.post_scale = ep.post_scale ? ep.post_scale + n0 : nullptr;
             t.post_shift = ep.post_shift ? ep.post_shift + n0 : nullptr;
             for (int64_t i = t0; i < t1; ++i) {
-                const int64_t mi = i * mr;
-                t.mr = static_cast<int>(std::min<int64_t>(mr, p.M - mi));
-                t.a = a + (mi - m0) * a_ld + p0;
+                int64_t mi;
+                if (p.conv) {
+                    const DirectConvA& cv = *p.conv;
+                    const int64_t oy = i / conv_tpr, q = i % conv_tpr;
+                    const int64_t x0 = cv.Wo * q / conv_tpr, x1 = cv.Wo * (q + 1) / conv_tpr;
+                    mi = oy * cv.Wo + x0;
+                    t.mr = static_cast<int>(x1 - x0);
+                    t.a = reinterpret_cast<const Bf16Pair*>(cv.in_bf16 + (oy * cv.stride * cv.Wp + x0 * cv.stride) * cv.cin);
+                    t.a_seg = cv.seg_offsets + p0 / seg_pairs;
+                    t.a_seg_pairs = seg_pairs;
+                } else {
+                    mi = i * mr;
+                    t.mr = static_cast<int>(std::min<int64_t>(mr, p.M - mi));
+                    t.a = a + (mi - m0) * a_ld + p0;
+                }
                 t.c = p.C + mi * p.ldc + n0;
                 const float* res = ep.residual ? ep.residual + mi * ep.ldr + n0 : nullptr;
                 t.residual_first = res_last ? nullptr : res;
@@ -298,7 +320,7 @@ void run_problem(const Problem& p, bool allow_threads) {
         pool = &global_pool();
         threads = pool->size();
     }
-    const Grid g = make_grid(p.M, p.B->n, kern.mr, threads, p.fill != nullptr);
+    const Grid g = make_grid(p.M, p.B->n, kern.mr, threads, p.fill != nullptr || p.conv, p.conv);
     if (threads <= 1 || g.tasks() == 1) {
         for (int64_t task = 0; task < g.tasks(); ++task) run_task(p, kern, g, task);
         return;
@@ -343,6 +365,17 @@ void gemm_bf16_packed_rows(int64_t M, const GemmRowFill& fill, const PackedBf16&
     if (!fill) throw std::invalid_argument("gemm_bf16_packed_rows: empty fill function");
     check_args(M, B, C, ldc, ep);
     run_problem(Problem{M, nullptr, B.k, &fill, &B, C, ldc, ep}, true);
+}
+
+void gemm_bf16_direct_conv(const DirectConvA& a, const PackedBf16& B, float* C, int64_t ldc, const GemmEpilogue& ep) {
+    const int64_t M = static_cast<int64_t>(a.Ho) * a.Wo;
+    check_args(M, B, C, ldc, ep);
+    if (!a.in_bf16 || !a.seg_offsets || a.seg_len <= 0 || a.seg_len % 2 != 0 || a.cin % 2 != 0 || B.k % a.seg_len != 0 ||
+        a.stride <= 0)
+        throw std::invalid_argument("gemm_bf16_direct_conv: invalid input description");
+    Problem p{M, nullptr, B.k, nullptr, &B, C, ldc, ep};
+    p.conv = &a;
+    run_problem(p, true);
 }
 
 void gemm_bf16_reference(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const float* B, int64_t ldb,

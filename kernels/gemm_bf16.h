@@ -61,6 +61,9 @@ void gemm_bf16_packed(int64_t M, const float* A, int64_t lda, const PackedBf16& 
 void gemm_bf16_packed_rows(int64_t M, const GemmRowFill& fill, const PackedBf16& B, float* C, int64_t ldc,
                            const GemmEpilogue& ep);
 
+// gemm_packed_direct_conv (gemm.h) on bf16 weights, reading a.in_bf16.
+void gemm_bf16_direct_conv(const DirectConvA& a, const PackedBf16& B, float* C, int64_t ldc, const GemmEpilogue& ep);
+
 // gemm_residual_may_be_output (gemm.h) for bf16 weights (ldr == ldc checked by the caller).
 bool gemm_bf16_residual_may_be_output(const PackedBf16& B, const GemmEpilogue& ep);
 

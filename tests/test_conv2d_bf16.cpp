@@ -1,7 +1,7 @@
 // Convolutions switched to bf16 (kernels/conv2d_bf16.h) against the direct reference convolution
 // on the same rounded operands: the batch norm folded into the weights before rounding, a bias
 // row moved to the fp32 bias, every path of conv2d_nhwc (1x1 direct, strided gather, implicit
-// GEMM, materialised im2col, the 7x7 stem).
+// GEMM, kernel taps over a padded bf16 input, the 7x7 stem).
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
@@ -39,7 +39,9 @@ TEST_CASE("bf16 convolutions equal the reference on bf16-rounded input and folde
         {{24, 40, 1, 1, 2, 0}, 13, 9, true, false, true, false, false},     // strided 1x1 (downsample)
         {{32, 24, 3, 3, 1, 1}, 10, 12, true, false, true, false, true},     // 3x3, channel blocks
         {{32, 24, 3, 3, 2, 1}, 11, 12, true, false, true, false, true},     // 3x3 stride 2
-        {{160, 40, 3, 3, 1, 1}, 6, 5, true, false, true, false, true},      // K > 1280: materialised
+        {{160, 40, 3, 3, 1, 1}, 6, 5, true, false, true, false, true},      // 128+ channels: taps (bf16 padded input)
+        {{128, 40, 3, 3, 2, 1}, 17, 16, true, false, true, true, true},     // taps, stride 2, residual
+        {{256, 24, 3, 3, 1, 1}, 4, 30, false, true, true, false, true},     // taps, folded order, whole-tap segments
         {{20, 33, 3, 3, 1, 1}, 7, 8, false, true, true, false, true},       // folded at make_conv2d
     };
     int idx = 0;

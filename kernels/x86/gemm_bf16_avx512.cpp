@@ -98,19 +98,16 @@ inline const Bf16Pair* row_ptr(int r, const Bf16Pair* a0, const Bf16Pair* a4, co
     }
 }
 
+// n k pairs from the rows at a (stride l words) against b, into the accumulators.
 template <int R>
-void tile(const Bf16Tile& t) {
-    __m512 c0[R], c1[R];
-#pragma GCC unroll 14
-    for (int r = 0; r < R; ++r) c0[r] = c1[r] = _mm512_setzero_ps();
-    const int64_t l = t.lda, l3 = 3 * t.lda;
+inline void accumulate(const Bf16Pair* a, int64_t l, const uint32_t*& b, int64_t n, __m512 (&c0)[R], __m512 (&c1)[R]) {
+    const int64_t l3 = 3 * l;
     // Bases of rows past R are never read (row_ptr folds away for them).
-    const Bf16Pair* a0 = t.a;
-    const Bf16Pair* a4 = t.a + (R > 4 ? 4 * l : 0);
-    const Bf16Pair* a7 = t.a + (R > 7 ? 7 * l : 0);
-    const Bf16Pair* a11 = t.a + (R > 11 ? 11 * l : 0);
-    const uint32_t* b = t.b;
-    for (int64_t p = 0; p < t.kp; ++p) {
+    const Bf16Pair* a0 = a;
+    const Bf16Pair* a4 = a + (R > 4 ? 4 * l : 0);
+    const Bf16Pair* a7 = a + (R > 7 ? 7 * l : 0);
+    const Bf16Pair* a11 = a + (R > 11 ? 11 * l : 0);
+    for (int64_t p = 0; p < n; ++p) {
         const __m512bh b0 = as_bh(_mm512_load_si512(b));
         const __m512bh b1 = as_bh(_mm512_load_si512(b + 16));
 #pragma GCC unroll 14
@@ -124,6 +121,20 @@ void tile(const Bf16Tile& t) {
         ++a7;
         ++a11;
         b += kPanel;
+    }
+}
+
+template <int R>
+void tile(const Bf16Tile& t) {
+    __m512 c0[R], c1[R];
+#pragma GCC unroll 14
+    for (int r = 0; r < R; ++r) c0[r] = c1[r] = _mm512_setzero_ps();
+    const uint32_t* b = t.b;
+    if (!t.a_seg) {
+        accumulate<R>(t.a, t.lda, b, t.kp, c0, c1);
+    } else {
+        for (int64_t s = 0, n = t.kp / t.a_seg_pairs; s < n; ++s)
+            accumulate<R>(t.a + t.a_seg[s] / 2, t.lda, b, t.a_seg_pairs, c0, c1);
     }
     store<R>(c0, c1, t);
 }
@@ -179,10 +190,12 @@ void tile_short(const Bf16Tile& t) {
 }
 
 void run_tile(const Bf16Tile& t) {
+    // Segmented A (direct convolutions): one chain per output even in short tiles, which are
+    // only the narrow edges of tiny maps there.
     switch (t.mr) {
-        case 1: tile_short<1, 8>(t); break;
-        case 2: tile_short<2, 4>(t); break;
-        case 3: tile_short<3, 2>(t); break;
+        case 1: t.a_seg ? tile<1>(t) : tile_short<1, 8>(t); break;
+        case 2: t.a_seg ? tile<2>(t) : tile_short<2, 4>(t); break;
+        case 3: t.a_seg ? tile<3>(t) : tile_short<3, 2>(t); break;
         case 4: tile<4>(t); break;
         case 5: tile<5>(t); break;
         case 6: tile<6>(t); break;

@@ -19,8 +19,12 @@ typedef uint32_t Bf16Pair __attribute__((__may_alias__));
 struct Bf16Tile {
     int64_t kp = 0;                 // k pairs in this block (>= 1)
     // A: the pair (r, p) of the tile (bf16 A[r][2p], A[r][2p+1], low half first) is a[r * lda + p].
+    // With a_seg (a direct convolution): the block is kp / a_seg_pairs segments of a_seg_pairs
+    // pairs, segment s starting at a + a_seg[s] / 2 (offsets in bf16 elements, even).
     const Bf16Pair* a = nullptr;
     int64_t lda = 0;                // in 32-bit words
+    const int64_t* a_seg = nullptr;
+    int64_t a_seg_pairs = 0;
     // B panel slice: the pair (p, j) is b[p * 32 + j].
     const uint32_t* b = nullptr;
     float* c = nullptr;
