@@ -56,11 +56,14 @@ constexpr int64_t kGeneratedMaxK = 1280;
 // and so keep the row paths. Measured in the search graph (2 threads), the tap path is
 // 10-15% faster than generated or materialised rows from 128 channels up (layer2, layer3,
 // corner head) but 10% slower at 64 (layer1's 80x80 maps, where the padded copy costs more
-// than the row generation it saves), so it starts at 128.
+// than the row generation it saves), so it starts at 128. With bf16 weights the copy is half
+// as large and the rows it replaces cost a conversion pass more: there the tap path was 7%
+// faster at 64 channels too.
 constexpr int kTapsMinChannels = 128;
+constexpr int kTapsMinChannelsBf16 = 64;
 
-bool taps_fit(const Conv2dShape& s) {
-    return !is_pointwise(s) && s.cin % 16 == 0 && s.cin >= kTapsMinChannels &&
+bool taps_fit(const Conv2dShape& s, bool bf16) {
+    return !is_pointwise(s) && s.cin % 16 == 0 && s.cin >= (bf16 ? kTapsMinChannelsBf16 : kTapsMinChannels) &&
            (static_cast<int64_t>(s.stride) * s.cin * sizeof(float)) % 4096 != 0;
 }
 
@@ -73,7 +76,7 @@ ConvPath row_path(const Conv2dShape& s) {
 // bf16 weights take the tap path too (from a bf16 copy of the padded input) when the
 // AVX512_BF16 kernel runs; the portable bf16 kernel keeps the staged rows.
 ConvPath conv_path(const Conv2dLayer& c) {
-    if (taps_fit(c.s) && (!c.w.bf16() || bf16_available())) return ConvPath::Taps;
+    if (c.w.bf16() ? bf16_available() && taps_fit(c.s, true) : taps_fit(c.s, false)) return ConvPath::Taps;
     return row_path(c.s);
 }
 
@@ -277,7 +280,7 @@ bool conv2d_residual_may_be_output(const Conv2dLayer& c, int H, int W) {
 size_t conv2d_scratch_floats(const Conv2dLayer& c, int H, int W) {
     const Im2colGeometry g = geometry(c.s, H, W);
     // Enough for either path of a layer that may still be converted to bf16 after planning.
-    size_t need = taps_fit(c.s) ? static_cast<size_t>(padded_floats(g)) : 0;
+    size_t need = taps_fit(c.s, true) ? static_cast<size_t>(padded_floats(g)) : 0;
     if (row_path(c.s) == ConvPath::Materialised)
         need = std::max(need, static_cast<size_t>(g.Ho) * g.Wo * static_cast<size_t>(is_pointwise(c.s) ? c.s.cin : g.cols()));
     return need;

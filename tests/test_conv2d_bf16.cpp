@@ -41,6 +41,7 @@ TEST_CASE("bf16 convolutions equal the reference on bf16-rounded input and folde
         {{32, 24, 3, 3, 2, 1}, 11, 12, true, false, true, false, true},     // 3x3 stride 2
         {{160, 40, 3, 3, 1, 1}, 6, 5, true, false, true, false, true},      // 128+ channels: taps (bf16 padded input)
         {{128, 40, 3, 3, 2, 1}, 17, 16, true, false, true, true, true},     // taps, stride 2, residual
+        {{64, 32, 3, 3, 1, 1}, 9, 20, true, false, true, false, true},      // taps from 64 channels in bf16
         {{256, 24, 3, 3, 1, 1}, 4, 30, false, true, true, false, true},     // taps, folded order, whole-tap segments
         {{20, 33, 3, 3, 1, 1}, 7, 8, false, true, true, false, true},       // folded at make_conv2d
     };
