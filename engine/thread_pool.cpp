@@ -22,16 +22,36 @@ ThreadPool::~ThreadPool() {
     for (auto& t : workers_) t.join();
 }
 
-void ThreadPool::run_tasks(int worker) {
+namespace {
+constexpr uint64_t pack_range(uint64_t lo, uint64_t hi) { return hi << 32 | lo; }
+}  // namespace
+
+// The caller takes tasks from the front of the range, the workers from the back. Nodes split
+// their output the same way every time (tasks in row order), so each thread keeps working on
+// the same part of consecutive feature maps, which is still in its own L2 from the node before,
+// while the shared range still balances the load when one thread starts late.
+bool ThreadPool::take_task(int worker, int64_t& task) {
+    uint64_t r = range_.load(std::memory_order_relaxed);
     for (;;) {
-        const int64_t i = next_.fetch_add(1, std::memory_order_relaxed);
-        if (i >= job_n_) break;
+        const uint64_t lo = r & 0xFFFFFFFFu, hi = r >> 32;
+        if (lo >= hi) return false;
+        const uint64_t next = worker == 0 ? pack_range(lo + 1, hi) : pack_range(lo, hi - 1);
+        if (range_.compare_exchange_weak(r, next, std::memory_order_relaxed)) {
+            task = static_cast<int64_t>(worker == 0 ? lo : hi - 1);
+            return true;
+        }
+    }
+}
+
+void ThreadPool::run_tasks(int worker) {
+    int64_t i = 0;
+    while (take_task(worker, i)) {
         try {
             (*job_)(i, worker);
         } catch (...) {
             std::lock_guard<std::mutex> lk(error_mu_);
             if (!error_) error_ = std::current_exception();
-            next_.store(job_n_, std::memory_order_relaxed);  // hand out no further tasks
+            range_.store(0, std::memory_order_relaxed);  // hand out no further tasks
         }
     }
 }
@@ -73,13 +93,14 @@ void ThreadPool::parallel_for(int64_t n, const std::function<void(int64_t, int)>
     // One job owns the workers at a time; a concurrent or nested call runs serially instead
     // of waiting, so two callers can never deadlock or share the job slot.
     bool idle = false;
-    if (workers_.empty() || n == 1 || !active_.compare_exchange_strong(idle, true, std::memory_order_acquire)) {
+    // (Also serially past 2^32 tasks, which the packed range cannot hold; no caller has that many.)
+    if (workers_.empty() || n == 1 || n > int64_t{0xFFFFFFFF} ||
+        !active_.compare_exchange_strong(idle, true, std::memory_order_acquire)) {
         for (int64_t i = 0; i < n; ++i) fn(i, 0);
         return;
     }
     job_ = &fn;
-    job_n_ = n;
-    next_.store(0, std::memory_order_relaxed);
+    range_.store(pack_range(0, static_cast<uint64_t>(n)), std::memory_order_relaxed);
     finished_.store(0, std::memory_order_relaxed);
     joined_.store(0, std::memory_order_release);   // open: publishes the job
     {

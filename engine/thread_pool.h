@@ -1,7 +1,8 @@
 // A small fork-join thread pool of our own (no OpenMP runtime, so static links stay simple).
 //
 // parallel_for(n, fn) runs fn(task, worker) for task in [0, n) on the calling thread plus
-// the pool's workers; tasks are handed out through one atomic counter. Workers spin for a
+// the pool's workers; tasks are handed out from one atomic range, the caller taking them from
+// the front and the workers from the back (see take_task). Workers spin for a
 // short while after each job before sleeping, because the graph launches hundreds of small
 // jobs per frame and a futex wake-up per node would cost more than many of the nodes.
 // A worker joins a job only while it is open: the caller closes it once it has run out of
@@ -43,13 +44,14 @@ public:
 private:
     void worker_loop(int index);
     void run_tasks(int worker);
+    bool take_task(int worker, int64_t& task);
 
     std::vector<std::thread> workers_;
     std::mutex mu_;
     std::condition_variable cv_;
     const std::function<void(int64_t, int)>* job_ = nullptr;
-    int64_t job_n_ = 0;
-    std::atomic<int64_t> next_{0};
+    // Tasks not yet handed out, [lo, hi) packed as hi << 32 | lo.
+    std::atomic<uint64_t> range_{0};
     // Workers that joined the current job, with kClosed set while no job takes joiners; and how
     // many of the joined ones have finished.
     static constexpr int kClosed = 1 << 30;

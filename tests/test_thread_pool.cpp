@@ -96,3 +96,22 @@ TEST_CASE("parallel_range on the global pool from two threads") {
     CHECK(failures == 0);
     set_num_threads(1);
 }
+
+TEST_CASE("the caller takes tasks from the front and the workers from the back") {
+    ThreadPool pool(2);
+    for (int round = 0; round < 50; ++round) {
+        const int64_t n = 64;
+        std::vector<int> who(size_t(n), -1);
+        pool.parallel_for(n, [&](int64_t t, int w) {
+            // Enough work per task that the worker usually joins before the caller is done.
+            volatile double x = 0;
+            for (int k = 0; k < 2000; ++k) x = x + k;
+            who[size_t(t)] = w;
+        });
+        // Every task ran once; the caller's tasks are a prefix, the worker's the rest.
+        int64_t split = 0;
+        while (split < n && who[size_t(split)] == 0) ++split;
+        INFO("round " << round << ": caller ran tasks [0, " << split << ")");
+        for (int64_t t = split; t < n; ++t) CHECK(who[size_t(t)] == 1);
+    }
+}
