@@ -312,7 +312,23 @@ void attention_tile(const AttentionArgs& a, int head, int64_t row0, float* scrat
     const T m0 = V::replace_neg_inf(V::load(mx), 0.0f);
     const T m1 = V::replace_neg_inf(V::load(mx + W), 0.0f);
     T sum0 = V::zero(), sum1 = V::zero();
-    for (int64_t s = 0; s < S; ++s) {
+    int64_t s = 0;
+    // Two keys per step: four independent exponentials in flight (the polynomial is one long
+    // dependency chain); the sums still add the keys in order.
+    for (; s + 2 <= S; s += 2) {
+        float* ps = p + s * M;
+        const T e0 = V::exp(V::sub(V::load(ps), m0));
+        const T e1 = V::exp(V::sub(V::load(ps + W), m1));
+        const T f0 = V::exp(V::sub(V::load(ps + M), m0));
+        const T f1 = V::exp(V::sub(V::load(ps + M + W), m1));
+        V::store(ps, e0);
+        V::store(ps + W, e1);
+        V::store(ps + M, f0);
+        V::store(ps + M + W, f1);
+        sum0 = V::add(V::add(sum0, e0), f0);
+        sum1 = V::add(V::add(sum1, e1), f1);
+    }
+    for (; s < S; ++s) {
         float* ps = p + s * M;
         const T e0 = V::exp(V::sub(V::load(ps), m0));
         const T e1 = V::exp(V::sub(V::load(ps + W), m1));
