@@ -62,9 +62,15 @@ constexpr int64_t kGeneratedMaxK = 1280;
 constexpr int kTapsMinChannels = 128;
 constexpr int kTapsMinChannelsBf16 = 64;
 
+// A few channels (the 7x7 stem over RGB): a segment is a whole kernel row instead, kw * cin
+// contiguous values of the padded input (21 for the stem) in the (ky, kx, ci) K order. fp32
+// only: the bf16 kernel reads pairs, and 21 is odd.
+bool kernel_row_segments(const Conv2dShape& s) { return s.cin < 16; }
+
 bool taps_fit(const Conv2dShape& s, bool bf16) {
-    return !is_pointwise(s) && s.cin % 16 == 0 && s.cin >= (bf16 ? kTapsMinChannelsBf16 : kTapsMinChannels) &&
-           (static_cast<int64_t>(s.stride) * s.cin * sizeof(float)) % 4096 != 0;
+    if (is_pointwise(s) || (static_cast<int64_t>(s.stride) * s.cin * sizeof(float)) % 4096 == 0) return false;
+    if (kernel_row_segments(s)) return !bf16;
+    return s.cin % 16 == 0 && s.cin >= (bf16 ? kTapsMinChannelsBf16 : kTapsMinChannels);
 }
 
 ConvPath row_path(const Conv2dShape& s) {
@@ -104,6 +110,7 @@ void pad_nhwc_bf16(const Im2colGeometry& g, const float* in, uint16_t* padded) {
 // Segment length of the tap path: the K order's channel block (16 in oneDNN's order), or
 // else the largest power of two up to 256 dividing cin (whole taps when cin <= 256).
 int64_t tap_segment(const Conv2dLayer& c) {
+    if (kernel_row_segments(c.s)) return static_cast<int64_t>(c.s.kw) * c.s.cin;
     if (c.cblock > 0) return c.cblock;
     int64_t seg = 256;
     while (c.s.cin % seg != 0) seg /= 2;
@@ -119,6 +126,11 @@ void tap_segment_offsets(const Conv2dLayer& c, int Wp, int64_t seg, std::vector<
     out.resize(static_cast<size_t>(taps * per_tap * (c.cblock > 0 ? groups : 1)));
     size_t q = 0;
     auto tap_offset = [&](int t) { return (static_cast<int64_t>(t / c.s.kw) * Wp + t % c.s.kw) * c.s.cin; };
+    if (kernel_row_segments(c.s)) {
+        out.resize(static_cast<size_t>(c.s.kh));
+        for (int ky = 0; ky < c.s.kh; ++ky) out[static_cast<size_t>(ky)] = static_cast<int64_t>(ky) * Wp * c.s.cin;
+        return;
+    }
     if (c.cblock > 0) {
         for (int64_t g = 0; g < groups; ++g)
             for (int t = 0; t < taps; ++t) out[q++] = tap_offset(t) + g * c.cblock;
@@ -280,7 +292,7 @@ bool conv2d_residual_may_be_output(const Conv2dLayer& c, int H, int W) {
 size_t conv2d_scratch_floats(const Conv2dLayer& c, int H, int W) {
     const Im2colGeometry g = geometry(c.s, H, W);
     // Enough for either path of a layer that may still be converted to bf16 after planning.
-    size_t need = taps_fit(c.s, true) ? static_cast<size_t>(padded_floats(g)) : 0;
+    size_t need = taps_fit(c.s, false) || taps_fit(c.s, true) ? static_cast<size_t>(padded_floats(g)) : 0;
     if (row_path(c.s) == ConvPath::Materialised)
         need = std::max(need, static_cast<size_t>(g.Ho) * g.Wo * static_cast<size_t>(is_pointwise(c.s) ? c.s.cin : g.cols()));
     return need;

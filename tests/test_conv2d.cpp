@@ -50,7 +50,7 @@ struct ConvCase {
 
 // The shapes the model uses (at small extents) plus odd ones around them.
 const ConvCase kConvCases[] = {
-    {3, 64, 7, 2, 3, 33, 29},   // stem
+    {3, 64, 7, 2, 3, 33, 29},   // stem (few channels: kernel-row segments of the tap path)
     {3, 5, 7, 2, 3, 13, 16},
     {5, 17, 3, 1, 1, 9, 11},    // 3x3 s1
     {64, 64, 3, 1, 1, 8, 7},
