@@ -1,9 +1,14 @@
 // 2-D convolution over channel-last feature maps ([H, W, C], batch 1) as GEMM:
 // out[Ho*Wo, cout] = cols[Ho*Wo, kh*kw*cin] * W^T, where cols is the im2col matrix with its
 // columns ordered (ky, kx, ci) so each (pixel, ky) run of kw*cin values is one contiguous copy
-// of the input row. 1x1 stride-1 convolutions skip im2col (the input already is the matrix);
-// when kh*kw*cin is moderate the rows of cols are generated inside the GEMM's tasks (implicit
-// GEMM) so the column matrix is never written out; otherwise it is built in scratch first.
+// of the input row. How the GEMM gets the rows of cols, fastest first:
+//   - 1x1 stride 1: the input already is the matrix;
+//   - kernel taps (3x3 from 128 channels, 64 with bf16 weights, and the few-channel stem):
+//     the input is copied once with its zero border, and the microkernel reads each K segment
+//     (16+ channels of one tap, or one kernel row of the stem) straight from it
+//     (gemm_packed_direct_conv), so no column matrix exists at all;
+//   - moderate kh*kw*cin: rows generated inside the GEMM's tasks (implicit GEMM);
+//   - otherwise the column matrix is built in scratch first.
 //
 // The input gradient (transposed convolution) is the reverse: cols = dY * W, then col2im
 // gathers the columns back onto the input pixels.
