@@ -206,14 +206,10 @@ struct Grid {
     int64_t tasks() const { return bm * bn; }
 };
 
-// Direct convolutions tile each output row on its own (a tile's pixels must be equally spaced
-// in the input), in tiles of equal size: a 20-pixel row is two tiles of 10, not 14 + 6.
-int64_t conv_tiles_per_row(const DirectConvA& c, int mr) { return (c.Wo + mr - 1) / mr; }
-
 Grid make_grid(int64_t M, int64_t N, int mr, int width, int threads, bool rows_filled,
                const DirectConvA* conv = nullptr) {
     Grid g;
-    g.m_tiles = conv ? conv->Ho * conv_tiles_per_row(*conv, mr) : (M + mr - 1) / mr;
+    g.m_tiles = conv ? conv->Ho * conv->tiles_per_row(mr) : (M + mr - 1) / mr;
     g.n_panels = (N + width - 1) / width;
     const int64_t mc_tiles = std::max<int64_t>(1, g_blocking.mc / mr);
     const int64_t nc_panels = std::max<int64_t>(1, g_blocking.nc / width);
@@ -290,7 +286,6 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
     t.b_stride = width;
     t.ldc = p.ldc;
     t.lda = p.conv ? static_cast<int64_t>(p.conv->stride) * p.conv->cin : a_ld;
-    const int64_t conv_tpr = p.conv ? conv_tiles_per_row(*p.conv, mr) : 0;
     t.alpha = p.alpha;
     t.ldr = p.ep.ldr;
     t.in_order = p.ep.k_block > 0;
@@ -338,16 +333,14 @@ void run_task(const Problem& p, const GemmKernel& kern, const Grid& g, int64_t t
             for (int64_t i = t0; i < t1; ++i) {
                 int64_t mi;
                 if (p.conv) {
-                    // Tile (output row oy, pixels [x0, x1)): its first pixel's window in the
-                    // padded input, one segment offset per K step group.
-                    const DirectConvA& cv = *p.conv;
-                    const int64_t oy = i / conv_tpr, q = i % conv_tpr;
-                    const int64_t x0 = cv.Wo * q / conv_tpr, x1 = cv.Wo * (q + 1) / conv_tpr;
-                    mi = oy * cv.Wo + x0;
-                    t.mr = static_cast<int>(x1 - x0);
-                    t.a = cv.in + (oy * cv.stride * cv.Wp + x0 * cv.stride) * cv.cin;
-                    t.a_seg = cv.seg_offsets + k0 / cv.seg_len;
-                    t.a_seg_len = cv.seg_len;
+                    // Part of one output row: its first pixel's window in the padded input, one
+                    // offset per K segment.
+                    const DirectConvA::Tile ct = p.conv->tile(i, mr);
+                    mi = ct.first;
+                    t.mr = static_cast<int>(ct.rows);
+                    t.a = p.conv->in + ct.in_offset;
+                    t.a_seg = p.conv->seg_offsets + k0 / p.conv->seg_len;
+                    t.a_seg_len = p.conv->seg_len;
                 } else {
                     mi = i * mr;
                     t.mr = static_cast<int>(std::min<int64_t>(mr, p.M - mi));

@@ -119,6 +119,20 @@ struct DirectConvA {
     int Ho = 0, Wo = 0, Wp = 0, stride = 1, cin = 0;
     const int64_t* seg_offsets = nullptr;   // [K / seg_len]
     int64_t seg_len = 0;
+
+    // The GEMM drivers' M tiles: each output row on its own (a tile's pixels must be equally
+    // spaced in the input), cut into tiles_per_row(mr) tiles of equal size (a 20-pixel row is
+    // two tiles of 10, not 14 + 6). Tile i holds `rows` pixels from output row `first` of C;
+    // its first pixel's kernel window starts `in_offset` elements into the padded input.
+    struct Tile {
+        int64_t first, rows, in_offset;
+    };
+    int64_t tiles_per_row(int mr) const { return (Wo + mr - 1) / mr; }
+    Tile tile(int64_t i, int mr) const {
+        const int64_t tpr = tiles_per_row(mr), oy = i / tpr, q = i % tpr;
+        const int64_t x0 = Wo * q / tpr, x1 = Wo * (q + 1) / tpr;
+        return Tile{oy * Wo + x0, x1 - x0, (oy * stride * Wp + x0 * stride) * cin};
+    }
 };
 void gemm_packed_direct_conv(const DirectConvA& a, const PackedMatrix& B, float* C, int64_t ldc,
                              const GemmEpilogue& ep = {});

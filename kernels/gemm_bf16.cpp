@@ -189,13 +189,10 @@ struct Grid {
     int64_t tasks() const { return bm * bn; }
 };
 
-// Direct convolutions tile each output row on its own, in tiles of equal size (as in gemm.cpp).
-int64_t conv_tiles_per_row(const DirectConvA& c, int mr) { return (c.Wo + mr - 1) / mr; }
-
 Grid make_grid(int64_t M, int64_t N, int mr, int threads, bool rows_filled, const DirectConvA* conv = nullptr) {
     constexpr int w = PackedBf16::kWidth;
     Grid g;
-    g.m_tiles = conv ? conv->Ho * conv_tiles_per_row(*conv, mr) : (M + mr - 1) / mr;
+    g.m_tiles = conv ? conv->Ho * conv->tiles_per_row(mr) : (M + mr - 1) / mr;
     g.n_panels = (N + w - 1) / w;
     const int64_t mc_tiles = std::max<int64_t>(1, g_blocking.mc / mr);
     const int64_t nc_panels = std::max<int64_t>(1, g_blocking.nc / w);
@@ -254,7 +251,6 @@ void run_task(const Problem& p, const Bf16Kernel& kern, const Grid& g, int64_t t
     const bool res_last = ep.residual && (ep.post_scale || ep.residual_after_sum);
     Bf16Tile t;
     t.lda = p.conv ? static_cast<int64_t>(p.conv->stride) * p.conv->cin / 2 : a_ld;
-    const int64_t conv_tpr = p.conv ? conv_tiles_per_row(*p.conv, mr) : 0;
     t.ldc = p.ldc;
     t.ldr = ep.ldr;
     t.relu = ep.relu;
@@ -273,13 +269,11 @@ void run_task(const Problem& p, const Bf16Kernel& kern, const Grid& g, int64_t t
             for (int64_t i = t0; i < t1; ++i) {
                 int64_t mi;
                 if (p.conv) {
-                    const DirectConvA& cv = *p.conv;
-                    const int64_t oy = i / conv_tpr, q = i % conv_tpr;
-                    const int64_t x0 = cv.Wo * q / conv_tpr, x1 = cv.Wo * (q + 1) / conv_tpr;
-                    mi = oy * cv.Wo + x0;
-                    t.mr = static_cast<int>(x1 - x0);
-                    t.a = reinterpret_cast<const Bf16Pair*>(cv.in_bf16 + (oy * cv.stride * cv.Wp + x0 * cv.stride) * cv.cin);
-                    t.a_seg = cv.seg_offsets + p0 / seg_pairs;
+                    const DirectConvA::Tile ct = p.conv->tile(i, mr);
+                    mi = ct.first;
+                    t.mr = static_cast<int>(ct.rows);
+                    t.a = reinterpret_cast<const Bf16Pair*>(p.conv->in_bf16 + ct.in_offset);
+                    t.a_seg = p.conv->seg_offsets + p0 / seg_pairs;
                     t.a_seg_pairs = seg_pairs;
                 } else {
                     mi = i * mr;

@@ -263,4 +263,26 @@ TEST_CASE("bad convolution arguments throw") {
     CHECK_THROWS_AS(conv2d_nhwc(big, inbig.data(), 4, 4, out.data(), nullptr, false, nullptr), std::invalid_argument);
     CHECK_THROWS_AS(conv2d_scratch_floats(layer, 0, 4), std::invalid_argument);
     CHECK_THROWS_AS(make_conv2d_input_grad(Conv2dShape{3, 1, 3, 3, 0, 1}, w.data(), nullptr), std::invalid_argument);
+
+    // The direct (tap) GEMM refuses a description that does not fit its weights.
+    const PackedMatrix B = pack_weights(wbig.data(), 1, 144, 144);
+    const std::vector<float> padded(16 * 6 * 6);
+    const std::vector<int64_t> offsets(9, 0);
+    DirectConvA a;
+    a.in = padded.data();
+    a.Ho = a.Wo = 4;
+    a.Wp = 6;
+    a.cin = 16;
+    a.seg_offsets = offsets.data();
+    a.seg_len = 16;
+    gemm_packed_direct_conv(a, B, out.data(), 1);   // fits: 9 segments of 16
+    DirectConvA bad = a;
+    bad.seg_len = 10;   // does not divide K = 144
+    CHECK_THROWS_AS(gemm_packed_direct_conv(bad, B, out.data(), 1), std::invalid_argument);
+    bad = a;
+    bad.in = nullptr;
+    CHECK_THROWS_AS(gemm_packed_direct_conv(bad, B, out.data(), 1), std::invalid_argument);
+    GemmEpilogue ep;
+    ep.k_block = 40;   // K blocks that cut a segment
+    CHECK_THROWS_AS(gemm_packed_direct_conv(a, B, out.data(), 1, ep), std::invalid_argument);
 }
