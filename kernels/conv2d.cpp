@@ -6,8 +6,6 @@
 #include <vector>
 
 #include "engine/cpu_features.h"
-#include "engine/thread_pool.h"
-#include "kernels/gemm_bf16.h"
 #include "kernels/gemm_substitute.h"
 #include "kernels/im2col.h"
 
@@ -86,27 +84,6 @@ ConvPath conv_path(const Conv2dLayer& c) {
     return row_path(c.s);
 }
 
-// The padded input in bf16 (rounded as the staged rows of the bf16 GEMM are):
-// [H + 2*pad, W + 2*pad, cin] elements.
-void pad_nhwc_bf16(const Im2colGeometry& g, const float* in, uint16_t* padded) {
-    const int Hp = g.H + 2 * g.pad, Wp = g.W + 2 * g.pad;
-    const int64_t row = static_cast<int64_t>(Wp) * g.cin, border = static_cast<int64_t>(g.pad) * g.cin;
-    const int64_t interior = static_cast<int64_t>(g.W) * g.cin;
-    parallel_range(Hp, std::max<int64_t>(1, 16384 / row), [&](int64_t y0, int64_t y1) {
-        for (int64_t y = y0; y < y1; ++y) {
-            uint16_t* d = padded + y * row;
-            const int64_t iy = y - g.pad;
-            if (iy < 0 || iy >= g.H) {
-                std::fill(d, d + row, uint16_t{0});
-                continue;
-            }
-            std::fill(d, d + border, uint16_t{0});
-            bf16_convert_rows(in + iy * interior, interior, 1, interior, d + border, interior);
-            std::fill(d + border + interior, d + row, uint16_t{0});
-        }
-    });
-}
-
 // Segment length of the tap path: the K order's channel block (16 in oneDNN's order), or
 // else the largest power of two up to 256 dividing cin (whole taps when cin <= 256).
 int64_t tap_segment(const Conv2dLayer& c) {
@@ -118,25 +95,21 @@ int64_t tap_segment(const Conv2dLayer& c) {
 }
 
 // Offset of every K segment from a tile's first input pixel, in the packed weights' K order:
-// (ci / cblock, ky, kx, ci % cblock) or (ky, kx, ci).
+// (ci / cblock, ky, kx, ci % cblock) or (ky, kx, ci); or one per kernel row.
 void tap_segment_offsets(const Conv2dLayer& c, int Wp, int64_t seg, std::vector<int64_t>& out) {
-    const int taps = c.s.kh * c.s.kw;
-    const int64_t per_tap = c.s.cin / seg;   // segments of one tap (folded order)
-    const int64_t groups = c.cblock > 0 ? c.s.cin / c.cblock : 1;
-    out.resize(static_cast<size_t>(taps * per_tap * (c.cblock > 0 ? groups : 1)));
-    size_t q = 0;
-    auto tap_offset = [&](int t) { return (static_cast<int64_t>(t / c.s.kw) * Wp + t % c.s.kw) * c.s.cin; };
+    out.clear();
     if (kernel_row_segments(c.s)) {
-        out.resize(static_cast<size_t>(c.s.kh));
-        for (int ky = 0; ky < c.s.kh; ++ky) out[static_cast<size_t>(ky)] = static_cast<int64_t>(ky) * Wp * c.s.cin;
+        for (int ky = 0; ky < c.s.kh; ++ky) out.push_back(static_cast<int64_t>(ky) * Wp * c.s.cin);
         return;
     }
+    const int taps = c.s.kh * c.s.kw;
+    auto tap_offset = [&](int t) { return (static_cast<int64_t>(t / c.s.kw) * Wp + t % c.s.kw) * c.s.cin; };
     if (c.cblock > 0) {
-        for (int64_t g = 0; g < groups; ++g)
-            for (int t = 0; t < taps; ++t) out[q++] = tap_offset(t) + g * c.cblock;
+        for (int64_t g = 0; g < c.s.cin / c.cblock; ++g)
+            for (int t = 0; t < taps; ++t) out.push_back(tap_offset(t) + g * c.cblock);
     } else {
         for (int t = 0; t < taps; ++t)
-            for (int64_t j = 0; j < per_tap; ++j) out[q++] = tap_offset(t) + j * seg;
+            for (int64_t j = 0; j < c.s.cin / seg; ++j) out.push_back(tap_offset(t) + j * seg);
     }
 }
 

@@ -193,11 +193,9 @@ float* a_stage_buffer(size_t floats) {
 // weight panel otherwise waits on memory at the rate the hardware prefetcher ramps up, which
 // measured 25-35% slower per node with cold caches than with warm ones.
 inline void prefetch_range(const float* begin, const float* end) {
-    constexpr int64_t kLine = 64 / sizeof(float);
     const uintptr_t first = reinterpret_cast<uintptr_t>(begin) & ~uintptr_t{63};
     for (const char* q = reinterpret_cast<const char*>(first); q < reinterpret_cast<const char*>(end); q += 64)
         __builtin_prefetch(q, 0, 3);
-    (void)kLine;
 }
 
 // The task grid: M tiles split into bm blocks, N panels into bn blocks.

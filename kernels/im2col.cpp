@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "engine/thread_pool.h"
+#include "kernels/gemm_bf16.h"
 
 namespace exot {
 namespace {
@@ -137,22 +138,39 @@ void gather_strided_pixels(const Im2colGeometry& g, const float* in, float* dst)
     });
 }
 
-void pad_nhwc(const Im2colGeometry& g, const float* in, float* padded) {
+namespace {
+
+// The padded rows of pad_nhwc*: the border zero, the interior written by copy(src, dst, n).
+template <typename T, typename Copy>
+void pad_rows(const Im2colGeometry& g, const float* in, T* padded, Copy copy) {
     const int Hp = g.H + 2 * g.pad, Wp = g.W + 2 * g.pad;
     const int64_t row = static_cast<int64_t>(Wp) * g.cin, border = static_cast<int64_t>(g.pad) * g.cin;
+    const int64_t interior = static_cast<int64_t>(g.W) * g.cin;
     parallel_range(Hp, min_rows(row), [&](int64_t y0, int64_t y1) {
         for (int64_t y = y0; y < y1; ++y) {
-            float* d = padded + y * row;
+            T* d = padded + y * row;
             const int64_t iy = y - g.pad;
             if (iy < 0 || iy >= g.H) {
-                std::memset(d, 0, static_cast<size_t>(row) * sizeof(float));
+                std::fill(d, d + row, T{0});
                 continue;
             }
-            std::memset(d, 0, static_cast<size_t>(border) * sizeof(float));
-            std::memcpy(d + border, in + iy * g.W * g.cin, static_cast<size_t>(g.W) * g.cin * sizeof(float));
-            std::memset(d + border + static_cast<int64_t>(g.W) * g.cin, 0, static_cast<size_t>(border) * sizeof(float));
+            std::fill(d, d + border, T{0});
+            copy(in + iy * interior, d + border, interior);
+            std::fill(d + border + interior, d + row, T{0});
         }
     });
+}
+
+}  // namespace
+
+void pad_nhwc(const Im2colGeometry& g, const float* in, float* padded) {
+    pad_rows(g, in, padded, [](const float* s, float* d, int64_t n) {
+        std::memcpy(d, s, static_cast<size_t>(n) * sizeof(float));
+    });
+}
+
+void pad_nhwc_bf16(const Im2colGeometry& g, const float* in, uint16_t* padded) {
+    pad_rows(g, in, padded, [](const float* s, uint16_t* d, int64_t n) { bf16_convert_rows(s, n, 1, n, d, n); });
 }
 
 }  // namespace exot

@@ -42,6 +42,8 @@ void gather_strided_rows(const Im2colGeometry& g, const float* in, int64_t p0, i
 // The input with its zero border, [H + 2*pad, W + 2*pad, cin] (the direct convolution reads
 // its kernel windows from it without bounds checks). Parallel over rows on global_pool().
 void pad_nhwc(const Im2colGeometry& g, const float* in, float* padded);
+// The same in bf16, rounded as bf16_convert_rows rounds the staged rows of the bf16 GEMM.
+void pad_nhwc_bf16(const Im2colGeometry& g, const float* in, uint16_t* padded);
 inline int64_t padded_floats(const Im2colGeometry& g) {
     return static_cast<int64_t>(g.H + 2 * g.pad) * (g.W + 2 * g.pad) * g.cin;
 }
