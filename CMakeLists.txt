@@ -32,107 +32,51 @@ if(EXOT_SANITIZE)
 endif()
 
 find_package(Threads REQUIRED)
-find_package(PkgConfig REQUIRED)
-# OpenBLAS is used only by the baseline path of the benchmark and by tests.
-if(EXOT_STATIC)
-  find_library(OPENBLAS_LIB NAMES libopenblas.a REQUIRED)
-else()
-  find_library(OPENBLAS_LIB NAMES openblas REQUIRED)
-endif()
-find_path(OPENBLAS_INCLUDE cblas.h PATHS /usr/include/x86_64-linux-gnu/openblas-pthread /usr/include/openblas /usr/include REQUIRED)
-find_path(STB_INCLUDE stb_image.h PATHS /usr/include/stb REQUIRED)
-
-include_directories(${CMAKE_SOURCE_DIR})
 include(GNUInstallDirs)
 
-# --- weights_format: the file format and its reader (knows nothing about EXOT) -----------
-file(GLOB WEIGHTS_SRC CONFIGURE_DEPENDS weights_format/*.cpp)
-add_library(exot_weights STATIC ${WEIGHTS_SRC})
-
-# --- engine: tensors, graph, memory plan, thread pool, CPU dispatch -----------------------
-file(GLOB ENGINE_SRC CONFIGURE_DEPENDS engine/*.cpp)
-add_library(exot_engine STATIC ${ENGINE_SRC})
-target_link_libraries(exot_engine PUBLIC Threads::Threads)
-
-# --- kernels: reference ops plus per-ISA variants -----------------------------------------
-file(GLOB KERNEL_SRC CONFIGURE_DEPENDS kernels/*.cpp)
-file(GLOB KERNEL_AVX2_SRC CONFIGURE_DEPENDS kernels/x86/*_avx2.cpp)
-file(GLOB KERNEL_AVX512_SRC CONFIGURE_DEPENDS kernels/x86/*_avx512.cpp)
-set_source_files_properties(${KERNEL_AVX2_SRC} PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mf16c")
-set_source_files_properties(${KERNEL_AVX512_SRC} PROPERTIES COMPILE_OPTIONS
-  "-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mavx512vnni;-mavx2;-mfma;-mf16c")
-if(KERNEL_SRC OR KERNEL_AVX2_SRC OR KERNEL_AVX512_SRC)
-  add_library(exot_kernels STATIC ${KERNEL_SRC} ${KERNEL_AVX2_SRC} ${KERNEL_AVX512_SRC})
-  target_link_libraries(exot_kernels PUBLIC exot_engine)
-else()
-  add_library(exot_kernels INTERFACE)
-  target_link_libraries(exot_kernels INTERFACE exot_engine)
-endif()
-
-# --- tracker: the EXOT model, tracking loop, exit decision, I/O, public API ---------------
-file(GLOB TRACKER_SRC CONFIGURE_DEPENDS tracker/*.cpp)
-list(FILTER TRACKER_SRC EXCLUDE REGEX ".*/main\\.cpp$")
-# Video files, OpenCV cameras and video output live in tracker/*_opencv.cpp only: compiled in
-# the dynamic build when OpenCV videoio is found (Debian: libopencv-videoio-dev). The static
-# build cannot link Debian's libopencv_videoio.a (GStreamer and friends have no static
-# archives); it reads folders and V4L2 cameras (tracker/frame_source_v4l2.cpp).
-file(GLOB TRACKER_OPENCV_SRC CONFIGURE_DEPENDS tracker/*_opencv.cpp)
-list(FILTER TRACKER_SRC EXCLUDE REGEX ".*_opencv\\.cpp$")
-set(EXOT_HAVE_VIDEOIO OFF)
-if(NOT EXOT_STATIC)
-  find_path(OPENCV_VIDEOIO_INCLUDE opencv2/videoio.hpp PATHS /usr/include/opencv4)
-  find_library(OPENCV_VIDEOIO_LIB opencv_videoio)
-  find_library(OPENCV_CORE_LIB opencv_core)
-  if(OPENCV_VIDEOIO_INCLUDE AND OPENCV_VIDEOIO_LIB AND OPENCV_CORE_LIB)
-    set(EXOT_HAVE_VIDEOIO ON)
-  else()
-    message(STATUS "OpenCV videoio not found (Debian: libopencv-videoio-dev): no video files; cameras through V4L2")
+# One target per folder, added lowest layer first. A folder's target links what it needs
+# PRIVATE, and PUBLIC only what its headers expose. The only include directories are the
+# project root (every include names its folder: "tracker/core/crop.h") and include/ (the
+# public <exot/exot.h>).
+set(EXOT_ISA_AVX2_FLAGS "-mavx2;-mfma;-mf16c")
+set(EXOT_ISA_AVX512_FLAGS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mavx512vnni;-mavx2;-mfma;-mf16c")
+# exot_isa_flags(SOURCES...): *_avx2.cpp and *_avx512.cpp get their ISA's flags; every other
+# file is compiled for plain x86-64, so the binary runs on CPUs without them.
+function(exot_isa_flags)
+  foreach(src ${ARGN})
+    if(src MATCHES "_avx512\\.cpp$")
+      set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "${EXOT_ISA_AVX512_FLAGS}")
+    elseif(src MATCHES "_avx2\\.cpp$")
+      set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "${EXOT_ISA_AVX2_FLAGS}")
+    endif()
+  endforeach()
+endfunction()
+# exot_layer(TARGET [EXCLUDE REGEX]): a static library of the calling folder's sources (with
+# its x86/ sub-folders), the project root as its include directory. *_opencv.cpp files are
+# left to the folder, which adds them only when OpenCV videoio is there.
+function(exot_layer target)
+  cmake_parse_arguments(L "" "EXCLUDE" "" ${ARGN})
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+  list(FILTER srcs EXCLUDE REGEX "_opencv\\.cpp$")
+  if(L_EXCLUDE)
+    list(FILTER srcs EXCLUDE REGEX "${L_EXCLUDE}")
   endif()
-endif()
-add_library(exot_tracker STATIC ${TRACKER_SRC})
-target_include_directories(exot_tracker PUBLIC ${STB_INCLUDE} ${OPENBLAS_INCLUDE})
-target_link_libraries(exot_tracker PUBLIC exot_kernels exot_weights ${OPENBLAS_LIB})
-set_source_files_properties(tracker/exot_api.cpp PROPERTIES COMPILE_DEFINITIONS EXOT_VERSION="${PROJECT_VERSION}")
-if(EXOT_HAVE_VIDEOIO)
-  target_sources(exot_tracker PRIVATE ${TRACKER_OPENCV_SRC})
-  target_include_directories(exot_tracker PRIVATE ${OPENCV_VIDEOIO_INCLUDE})
-  target_compile_definitions(exot_tracker PRIVATE EXOT_HAVE_VIDEOIO=1)
-  target_link_libraries(exot_tracker PUBLIC ${OPENCV_VIDEOIO_LIB} ${OPENCV_CORE_LIB})
-endif()
+  exot_isa_flags(${srcs})
+  add_library(${target} STATIC ${srcs})
+  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+endfunction()
 
-# --- the public C++ API (tracker/exot.h): one installable static archive ------------------
-# exot_tracker_api bundles the objects of the internal libraries, so a program embedding the
-# tracker links one library (CMake: find_package(ExotEngine), target ExotEngine::exot). The
-# header is copied to <build>/include/exot/exot.h so in-tree users include it as installed.
-configure_file(tracker/exot.h ${CMAKE_BINARY_DIR}/include/exot/exot.h COPYONLY)
-set(EXOT_API_OBJECTS $<TARGET_OBJECTS:exot_tracker> $<TARGET_OBJECTS:exot_engine> $<TARGET_OBJECTS:exot_weights>)
-get_target_property(EXOT_KERNELS_TYPE exot_kernels TYPE)
-if(EXOT_KERNELS_TYPE STREQUAL "STATIC_LIBRARY")
-  list(APPEND EXOT_API_OBJECTS $<TARGET_OBJECTS:exot_kernels>)
-endif()
-add_library(exot_tracker_api STATIC ${EXOT_API_OBJECTS})
-set_target_properties(exot_tracker_api PROPERTIES LINKER_LANGUAGE CXX EXPORT_NAME exot)
-target_include_directories(exot_tracker_api INTERFACE
-  $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(exot_tracker_api INTERFACE Threads::Threads)
-target_compile_features(exot_tracker_api INTERFACE cxx_std_17)
-if(EXOT_SANITIZE)
-  target_link_options(exot_tracker_api INTERFACE -fsanitize=address,undefined)  # its objects need the runtimes
-endif()
-add_library(ExotEngine::exot ALIAS exot_tracker_api)
-
-# --- bench: latency per frame and per node, peak FLOP/s, baselines ------------------------
-file(GLOB BENCH_SRC CONFIGURE_DEPENDS bench/*.cpp)
-add_executable(exot tracker/main.cpp ${BENCH_SRC})
-target_link_libraries(exot PRIVATE exot_tracker)
-if(OPENBLAS_LIB)
-  target_compile_definitions(exot PRIVATE EXOT_HAVE_OPENBLAS=1)   # bench/openblas_baseline.cpp
-endif()
-if(EXOT_STATIC)
-  target_link_options(exot PRIVATE -static)
-  # libopenblas.a needs libgfortran's static archive and the math library.
-  target_link_libraries(exot PRIVATE gfortran quadmath m)
-endif()
+add_subdirectory(weights_format)
+add_subdirectory(engine)
+add_subdirectory(kernels)
+add_subdirectory(tracker/model)
+add_subdirectory(tracker/core)
+add_subdirectory(tracker/io)
+add_subdirectory(tracker/api)
+add_subdirectory(tracker/viz)
+add_subdirectory(tracker/eval)
+add_subdirectory(bench)
+add_subdirectory(tracker/cli)
 
 # --- install: the exot binary, the API library and header, the CMake package ---------------
 #   cmake --install build --prefix /opt/exot   ->  bin/exot, include/exot/exot.h,
@@ -140,7 +84,7 @@ endif()
 include(CMakePackageConfigHelpers)
 install(TARGETS exot RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS exot_tracker_api EXPORT ExotEngineTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(FILES tracker/exot.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/exot)
+install(FILES include/exot/exot.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/exot)
 install(EXPORT ExotEngineTargets NAMESPACE ExotEngine:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ExotEngine)
 configure_package_config_file(cmake/ExotEngineConfig.cmake.in ${CMAKE_BINARY_DIR}/ExotEngineConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ExotEngine)

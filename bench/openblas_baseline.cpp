@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "engine/thread_pool.h"
-#include "kernels/gemm_substitute.h"
-#include "kernels/im2col.h"
+#include "kernels/gemm/gemm_substitute.h"
+#include "kernels/conv/im2col.h"
 
 #if EXOT_HAVE_OPENBLAS
 #include <cblas.h>

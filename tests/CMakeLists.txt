@@ -1,5 +1,6 @@
-# Every tests/test_*.cpp is one doctest executable registered with CTest.
-# Files named tests/fixture_*.cpp need ../shared/fixtures (or $EXOT_FIXTURES) and the seed-1
+# The tests mirror the layout (tests/kernels/ tests the kernels/ folder, and so on); every
+# test_*.cpp is one doctest executable registered with CTest, named after its file.
+# tests/parity/fixture_*.cpp need ../shared/fixtures (or $EXOT_FIXTURES) and the seed-1
 # checkpoint that the `make_seed1_weights` test writes into the build tree; without the
 # fixtures they exit 77 (reported as skipped) unless EXOT_REQUIRE_FIXTURES=1, as in CI.
 find_path(DOCTEST_INCLUDE doctest/doctest.h REQUIRED)
@@ -8,9 +9,9 @@ find_program(SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 set(EXOT_TESTDATA ${CMAKE_BINARY_DIR}/testdata)
 file(MAKE_DIRECTORY ${EXOT_TESTDATA})
 
-add_library(exot_test_support STATIC test_support.cpp)
-target_include_directories(exot_test_support PUBLIC ${DOCTEST_INCLUDE})
-target_link_libraries(exot_test_support PUBLIC exot_tracker)
+add_library(exot_test_support STATIC support/test_support.cpp)
+target_include_directories(exot_test_support PUBLIC ${DOCTEST_INCLUDE} ${STB_INCLUDE})
+target_link_libraries(exot_test_support PUBLIC exot_eval exot_bench exot_api exot_viz exot_io exot_core)
 target_compile_definitions(exot_test_support PUBLIC
   EXOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" EXOT_BINARY_DIR="${CMAKE_BINARY_DIR}"
   EXOT_TESTDATA_DIR="${EXOT_TESTDATA}" EXOT_PYTHON="${SYSTEM_PYTHON}")
@@ -18,21 +19,21 @@ target_compile_definitions(exot_test_support PUBLIC
 # Writes testdata/seed1.pth.tar (fixtures' gen_weights.py) and testdata/seed1.exot (our converter).
 add_test(NAME make_seed1_weights
   COMMAND ${CMAKE_COMMAND} -E env EXOT_PYTHON=${SYSTEM_PYTHON}
-          bash ${CMAKE_CURRENT_SOURCE_DIR}/make_seed1_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/make_seed1_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
 set_tests_properties(make_seed1_weights PROPERTIES FIXTURES_SETUP seed1 SKIP_RETURN_CODE 77 TIMEOUT 600)
 
 # Writes testdata/tiny.exot: a small seeded model for the unit tests (no fixtures needed).
 add_test(NAME make_tiny_weights
   COMMAND ${CMAKE_COMMAND} -E env EXOT_PYTHON=${SYSTEM_PYTHON}
-          bash ${CMAKE_CURRENT_SOURCE_DIR}/make_tiny_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/make_tiny_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
 set_tests_properties(make_tiny_weights PROPERTIES FIXTURES_SETUP tiny TIMEOUT 300)
 
 # The converter: bit-exact round trip of seed 1 and refusal of bad checkpoints.
 add_test(NAME convert_roundtrip
-  COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/convert_roundtrip.py ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
+  COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/convert_roundtrip.py ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
 set_tests_properties(convert_roundtrip PROPERTIES FIXTURES_REQUIRED "seed1;tiny" TIMEOUT 600 SKIP_RETURN_CODE 77)
 
-file(GLOB UNIT_TESTS CONFIGURE_DEPENDS test_*.cpp)
+file(GLOB_RECURSE UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
 list(FILTER UNIT_TESTS EXCLUDE REGEX ".*/test_support\\.cpp$")
 foreach(src ${UNIT_TESTS})
   get_filename_component(name ${src} NAME_WE)
@@ -42,7 +43,7 @@ foreach(src ${UNIT_TESTS})
   set_tests_properties(${name} PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 FIXTURES_REQUIRED tiny ENVIRONMENT "EXOT_BIN=$<TARGET_FILE:exot>")
 endforeach()
 
-file(GLOB FIXTURE_TESTS CONFIGURE_DEPENDS fixture_*.cpp)
+file(GLOB FIXTURE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/parity/fixture_*.cpp)
 foreach(src ${FIXTURE_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
@@ -51,10 +52,6 @@ foreach(src ${FIXTURE_TESTS})
   set_tests_properties(${name} PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77 FIXTURES_REQUIRED "seed1;tiny"
     ENVIRONMENT "EXOT_BIN=$<TARGET_FILE:exot>")
 endforeach()
-
-# The benchmark's OpenBLAS baseline path (a bench/ source, not in the libraries) against ours.
-target_sources(test_openblas_baseline PRIVATE ${CMAKE_SOURCE_DIR}/bench/openblas_baseline.cpp)
-target_compile_definitions(test_openblas_baseline PRIVATE EXOT_HAVE_OPENBLAS=1)
 
 # test_resize compares the OpenCV-free resize and crop with OpenCV itself (Debian:
 # libopencv-core-dev, libopencv-imgproc-dev; tools/setup_debian.sh installs them).
@@ -82,14 +79,14 @@ endforeach()
 # The installed package: `cmake --install` into a temporary prefix, then examples/ built out of
 # tree with find_package(ExotEngine) and run on data/demo_clip with the tiny model.
 add_test(NAME install_package
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/api/test_install.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}
           ${EXOT_TESTDATA}/tiny.exot)
 set_tests_properties(install_package PROPERTIES FIXTURES_REQUIRED tiny TIMEOUT 300)
 
 # The static binary really is static and still tracks (only in an -DEXOT_STATIC=ON build).
 if(EXOT_STATIC)
   add_test(NAME static_binary
-    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_static_binary.sh $<TARGET_FILE:exot> ${EXOT_TESTDATA}/tiny.exot
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_static_binary.sh $<TARGET_FILE:exot> ${EXOT_TESTDATA}/tiny.exot
             ${CMAKE_SOURCE_DIR}/data/demo_clip)
   set_tests_properties(static_binary PROPERTIES FIXTURES_REQUIRED tiny TIMEOUT 300)
 endif()
@@ -98,9 +95,9 @@ endif()
 # and a toy-size run of tools/train_demo.py whose output the engine loads and tracks with.
 add_test(NAME torch_model_parity
   COMMAND ${CMAKE_COMMAND} -E env EXOT_PYTHON=${SYSTEM_PYTHON}
-          bash ${CMAKE_CURRENT_SOURCE_DIR}/torch_model_parity.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/torch_model_parity.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
 set_tests_properties(torch_model_parity PROPERTIES FIXTURES_REQUIRED seed1 SKIP_RETURN_CODE 77 TIMEOUT 300)
 add_test(NAME train_demo_smoke
   COMMAND ${CMAKE_COMMAND} -E env EXOT_PYTHON=${SYSTEM_PYTHON}
-          bash ${CMAKE_CURRENT_SOURCE_DIR}/train_demo_smoke.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA}/train_smoke $<TARGET_FILE:exot>)
+          bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/train_demo_smoke.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA}/train_smoke $<TARGET_FILE:exot>)
 set_tests_properties(train_demo_smoke PROPERTIES TIMEOUT 600)

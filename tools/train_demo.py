@@ -67,7 +67,7 @@ def log(msg, logf=None):
 
 
 # ---------------------------------------------------------------------------------------------
-# Crops with the engine's conventions (tracker/crop.cpp).
+# Crops with the engine's conventions (tracker/core/crop.cpp).
 
 def sample_target(im, box, factor, out):
     x, y, w, h = box

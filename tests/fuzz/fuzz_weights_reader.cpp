@@ -10,8 +10,8 @@
 #include <memory>
 #include <vector>
 
-#include "tracker/exot_tracker.h"
-#include "tracker/param_spec.h"
+#include "tracker/core/exot_tracker.h"
+#include "tracker/model/param_spec.h"
 #include "weights_format/weights_file.h"
 
 namespace {

@@ -1,0 +1,290 @@
+// The public API (exot/exot.h) on the tiny model: the same results as the internal
+// tracker, from every pixel format and padded rows; several Trackers sharing one Model, in
+// turn and from concurrent threads; options; and the errors it promises.
+#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <fstream>
+#include <thread>
+#include <vector>
+
+#include "engine/cpu_features.h"
+#include "engine/thread_pool.h"
+#include "tests/support/test_support.h"
+#include <exot/exot.h>
+#include "tracker/core/exot_tracker.h"
+#include "tracker/io/frame_folder.h"
+#include "tracker/io/image_codec.h"
+
+namespace api = exot::api;
+
+namespace {
+
+constexpr int kFrames = 8;
+const api::Box kInit{32, 102, 56, 56};  // data/demo_clip/init.txt
+
+std::string tiny() { return exot_test::testdata_dir() + "/tiny.exot"; }
+
+const std::vector<api::Image>& clip() {
+    static const std::vector<api::Image> frames = [] {
+        std::vector<api::Image> v;
+        const auto paths = exot::list_frames(std::string(EXOT_SOURCE_DIR) + "/data/demo_clip");
+        for (int i = 0; i < kFrames; ++i) v.push_back(api::load_image(paths[size_t(i)]));
+        return v;
+    }();
+    return frames;
+}
+
+// The internal tracker's results on the clip: what the API must reproduce.
+const std::vector<exot::FrameResult>& reference() {
+    static const std::vector<exot::FrameResult> ref = [] {
+        std::vector<exot::FrameResult> v;
+        exot::ExotTracker t(exot::ExotWeights::load(tiny()));
+        auto internal = [](const api::Image& im) {
+            exot::Image out;
+            out.width = im.width;
+            out.height = im.height;
+            out.rgb = im.rgb;
+            return out;
+        };
+        t.initialize(internal(clip()[0]), exot::Box{kInit.x, kInit.y, kInit.w, kInit.h});
+        for (int i = 1; i < kFrames; ++i) v.push_back(t.track(internal(clip()[size_t(i)])));
+        return v;
+    }();
+    return ref;
+}
+
+void check_same(const api::TrackOutput& o, const exot::FrameResult& r, int w, int h) {
+    CHECK(o.frame == r.frame);
+    CHECK(o.box.x == r.box.x);
+    CHECK(o.box.y == r.box.y);
+    CHECK(o.box.w == r.box.w);
+    CHECK(o.box.h == r.box.h);
+    CHECK(o.conf == r.conf);
+    CHECK(o.score == r.score);
+    CHECK(o.score_perturbed == r.score_perturbed);
+    CHECK(o.score_avg == r.score_avg);
+    CHECK(o.exit == r.exit);
+    CHECK(o.non_finite == r.non_finite);
+    CHECK(o.center_offset_x == doctest::Approx(r.box.x + r.box.w / 2 - w / 2.0));
+    CHECK(o.center_offset_y == doctest::Approx(r.box.y + r.box.h / 2 - h / 2.0));
+    CHECK(o.ms > 0);
+}
+
+// The clip's frame `i` re-laid out in `fmt` with `pad` spare bytes per row.
+struct Converted {
+    std::vector<uint8_t> bytes;
+    api::FrameView view;
+};
+Converted convert(const api::Image& im, api::PixelFormat fmt, size_t pad) {
+    const int bpp = fmt == api::PixelFormat::GRAY8 ? 1 : (fmt == api::PixelFormat::RGB8 || fmt == api::PixelFormat::BGR8) ? 3 : 4;
+    const bool bgr = fmt == api::PixelFormat::BGR8 || fmt == api::PixelFormat::BGRA8;
+    Converted c;
+    const size_t stride = size_t(im.width) * bpp + pad;
+    c.bytes.assign(stride * im.height, 0xAB);
+    for (int y = 0; y < im.height; ++y)
+        for (int x = 0; x < im.width; ++x) {
+            const uint8_t* s = im.rgb.data() + (size_t(y) * im.width + x) * 3;
+            uint8_t* d = c.bytes.data() + y * stride + size_t(x) * bpp;
+            if (bpp == 1) {
+                d[0] = s[1];
+                continue;
+            }
+            d[0] = bgr ? s[2] : s[0];
+            d[1] = s[1];
+            d[2] = bgr ? s[0] : s[2];
+            if (bpp == 4) d[3] = 77;
+        }
+    c.view.data = c.bytes.data();
+    c.view.width = im.width;
+    c.view.height = im.height;
+    c.view.stride = stride;
+    c.view.format = fmt;
+    return c;
+}
+
+}  // namespace
+
+TEST_CASE("Model::load reads the tiny model and reports errors naming the file") {
+    REQUIRE(exot_test::file_exists(tiny()));
+    const auto model = api::Model::load(tiny());
+    REQUIRE(model);
+    CHECK(model->exit_aware());
+    CHECK(model->search_size() > 0);
+    CHECK(model->template_size() > 0);
+    CHECK(model->default_exit_window() >= 1);
+    CHECK(model->describe().find("exit-aware") != std::string::npos);
+    CHECK_FALSE(api::version().empty());
+
+    const std::string missing = exot_test::testdata_dir() + "/no_such_model.exot";
+    try {
+        api::Model::load(missing);
+        FAIL("no error");
+    } catch (const std::runtime_error& e) {
+        CHECK(std::string(e.what()).find("no_such_model.exot") != std::string::npos);
+    }
+    const std::string junk = exot_test::testdata_dir() + "/api_junk.exot";
+    std::ofstream(junk) << "not a weights file at all";
+    CHECK_THROWS_AS(api::Model::load(junk), std::runtime_error);
+    std::remove(junk.c_str());
+}
+
+TEST_CASE("a Tracker reproduces the internal tracker from every pixel format") {
+    api::set_num_threads(1);
+    CHECK(api::num_threads() == 1);
+    const auto model = api::Model::load(tiny());
+    const api::Image& f0 = clip()[0];
+    for (api::PixelFormat fmt : {api::PixelFormat::RGB8, api::PixelFormat::BGR8, api::PixelFormat::RGBA8,
+                                 api::PixelFormat::BGRA8}) {
+        INFO("format " << int(fmt));
+        for (size_t pad : {size_t(0), size_t(5)}) {
+            api::Tracker t(model);
+            const Converted c0 = convert(f0, fmt, pad);
+            t.init(c0.view, kInit);
+            CHECK(t.initialized());
+            for (int i = 1; i < kFrames; ++i) {
+                const Converted c = convert(clip()[size_t(i)], fmt, pad);
+                check_same(t.track(c.view), reference()[size_t(i - 1)], f0.width, f0.height);
+            }
+        }
+    }
+    // Stride 0 means tightly packed.
+    api::Tracker t(model);
+    api::FrameView v = f0.view();
+    v.stride = 0;
+    t.init(v, kInit);
+    api::FrameView v1 = clip()[1].view();
+    v1.stride = 0;
+    check_same(t.track(v1), reference()[0], f0.width, f0.height);
+    // Grayscale frames track too (different pixels, so only sanity).
+    api::Tracker g(model);
+    g.init(convert(f0, api::PixelFormat::GRAY8, 3).view, kInit);
+    const api::TrackOutput o = g.track(convert(clip()[1], api::PixelFormat::GRAY8, 3).view);
+    CHECK(std::isfinite(o.box.x));
+    CHECK(o.box.w > 0);
+}
+
+TEST_CASE("several Trackers share one Model: interleaved and from concurrent threads") {
+    api::set_num_threads(2);
+    const auto model = api::Model::load(tiny());
+    {
+        api::Tracker a(model), b(model);
+        a.init(clip()[0].view(), kInit);
+        b.init(clip()[0].view(), kInit);
+        for (int i = 1; i < kFrames; ++i) {
+            const api::TrackOutput oa = a.track(clip()[size_t(i)].view());
+            const api::TrackOutput ob = b.track(clip()[size_t(i)].view());
+            check_same(oa, reference()[size_t(i - 1)], 320, 240);
+            check_same(ob, reference()[size_t(i - 1)], 320, 240);
+        }
+    }
+    std::vector<std::vector<api::TrackOutput>> outs(3);
+    std::vector<std::thread> threads;
+    for (size_t k = 0; k < outs.size(); ++k)
+        threads.emplace_back([&, k] {
+            api::Tracker t(model);
+            t.init(clip()[0].view(), kInit);
+            for (int i = 1; i < kFrames; ++i) outs[k].push_back(t.track(clip()[size_t(i)].view()));
+        });
+    for (auto& th : threads) th.join();
+    for (const auto& o : outs) {
+        REQUIRE(o.size() == size_t(kFrames - 1));
+        for (int i = 1; i < kFrames; ++i) check_same(o[size_t(i - 1)], reference()[size_t(i - 1)], 320, 240);
+    }
+    // The model outlives the caller's handle while a Tracker holds it.
+    auto moved_model = api::Model::load(tiny());
+    api::Tracker keeper(moved_model);
+    moved_model.reset();
+    keeper.init(clip()[0].view(), kInit);
+    check_same(keeper.track(clip()[1].view()), reference()[0], 320, 240);
+    // Moving a Tracker keeps its state.
+    api::Tracker moved = std::move(keeper);
+    check_same(moved.track(clip()[2].view()), reference()[1], 320, 240);
+    api::set_num_threads(1);
+}
+
+TEST_CASE("options: defaults from the model, overrides, and no ODIN") {
+    const auto model = api::Model::load(tiny());
+    api::Tracker d(model);
+    CHECK(d.epsilon() == doctest::Approx(model->default_epsilon()));
+    CHECK(d.exit_window() == model->default_exit_window());
+    CHECK(d.exit_threshold() == doctest::Approx(model->default_exit_threshold()));
+    api::Options o;
+    o.exit_window = 3;
+    o.exit_threshold = 100;  // far above any score: every tracked frame exits
+    o.odin = false;
+    api::Tracker t(model, o);
+    CHECK(t.exit_window() == 3);
+    CHECK(t.exit_threshold() == 100);
+    t.init(clip()[0].view(), kInit);
+    for (int i = 1; i < 4; ++i) {
+        const api::TrackOutput out = t.track(clip()[size_t(i)].view());
+        CHECK(out.exit);
+        CHECK(out.score_perturbed == out.score);
+    }
+}
+
+TEST_CASE("errors: bad frames, bad boxes, track before init, null model") {
+    const auto model = api::Model::load(tiny());
+    api::Tracker t(model);
+    CHECK_THROWS_AS(t.track(clip()[1].view()), std::runtime_error);
+    CHECK_FALSE(t.initialized());
+    api::FrameView v = clip()[0].view();
+
+    api::FrameView null_data = v;
+    null_data.data = nullptr;
+    CHECK_THROWS_AS(t.init(null_data, kInit), std::invalid_argument);
+    api::FrameView zero = v;
+    zero.width = 0;
+    CHECK_THROWS_AS(t.init(zero, kInit), std::invalid_argument);
+    api::FrameView short_stride = v;
+    short_stride.stride = size_t(v.width) * 3 - 1;
+    CHECK_THROWS_AS(t.init(short_stride, kInit), std::invalid_argument);
+    api::FrameView bad_format = v;
+    bad_format.format = static_cast<api::PixelFormat>(42);
+    CHECK_THROWS_AS(t.init(bad_format, kInit), std::invalid_argument);
+
+    CHECK_THROWS_AS(t.init(v, api::Box{10, 10, 0, 5}), std::invalid_argument);
+    CHECK_THROWS_AS(t.init(v, api::Box{NAN, 10, 5, 5}), std::invalid_argument);
+    CHECK_THROWS_AS(t.init(v, api::Box{1000, 1000, 5, 5}), std::invalid_argument);
+    CHECK_FALSE(t.initialized());
+
+    t.init(v, kInit);
+    CHECK_THROWS_AS(t.track(null_data), std::invalid_argument);
+    CHECK(t.track(clip()[1].view()).frame == 1);  // a rejected frame leaves the state alone
+
+    CHECK_THROWS_AS(api::Tracker(nullptr), std::invalid_argument);
+    api::Options nan_eps;
+    nan_eps.epsilon = NAN;
+    CHECK_THROWS_AS(api::Tracker(model, nan_eps), std::invalid_argument);
+    CHECK_THROWS_AS(api::set_num_threads(0), std::invalid_argument);
+    CHECK_THROWS_AS(api::load_image(exot_test::testdata_dir() + "/missing.png"), std::runtime_error);
+}
+
+TEST_CASE("Model::load with Precision::BF16: tracks where the CPU has AVX512_BF16, a clear error elsewhere") {
+    api::set_num_threads(1);
+    CHECK(api::Model::load(tiny())->precision() == api::Precision::FP32);
+    if (!exot::bf16_available()) {
+        try {
+            api::Model::load(tiny(), api::Precision::BF16);
+            FAIL("loaded bf16 without AVX512_BF16");
+        } catch (const std::runtime_error& e) {
+            CHECK(std::string(e.what()).find("precision bf16 needs") != std::string::npos);
+        }
+        return;
+    }
+    const auto model = api::Model::load(tiny(), api::Precision::BF16);
+    CHECK(model->precision() == api::Precision::BF16);
+    CHECK(model->describe().find("bf16") != std::string::npos);
+    api::Tracker t(model);
+    t.init(clip()[0].view(), kInit);
+    for (int i = 1; i < kFrames; ++i) {
+        const api::TrackOutput o = t.track(clip()[size_t(i)].view());
+        CHECK(std::isfinite(o.box.x));
+        CHECK(std::isfinite(o.score_perturbed));
+        // The first frame crops around the same box as fp32: its OOD score (read from the backbone
+        // feature) is close. Later crops follow each precision's own boxes.
+        if (i == 1) CHECK(std::fabs(o.score - reference()[0].score) <= 0.02f * std::max(1.f, std::fabs(reference()[0].score)));
+    }
+}

@@ -1,0 +1,100 @@
+// The tracker options file written by `exot calibrate` and read by `exot track --config`.
+#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#include <doctest/doctest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+
+#include "tests/support/test_support.h"
+#include "tracker/io/options_file.h"
+
+using namespace exot;
+
+namespace {
+
+std::string path_for(const std::string& name) {
+    return exot_test::testdata_dir() + "/options_" + std::to_string(::getpid()) + "_" + name;
+}
+
+std::string write_text(const std::string& name, const std::string& text) {
+    const std::string p = path_for(name);
+    std::ofstream f(p, std::ios::trunc);
+    f << text;
+    REQUIRE(f.good());
+    return p;
+}
+
+std::string error_of(const std::string& path) {
+    TrackerOptions o;
+    try {
+        read_options_file(path, o);
+    } catch (const std::runtime_error& e) {
+        std::remove(path.c_str());
+        return e.what();
+    }
+    std::remove(path.c_str());
+    return "";
+}
+
+}  // namespace
+
+TEST_CASE("options file: write then read gives the same values") {
+    TrackerOptions o;
+    o.epsilon = 0.005;
+    o.exit_threshold = 2.395092487335205;  // written with enough digits to read back exactly
+    o.exit_window = 17;
+    const std::string p = path_for("roundtrip");
+    write_options_file(p, o, "made by a test\nsecond line");
+    std::ifstream f(p);
+    const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    CHECK(text == "# made by a test\n# second line\nodin_epsilon = 0.005\nexit_threshold = 2.395092487335205\n"
+                  "exit_window = 17\n");
+    TrackerOptions r;
+    read_options_file(p, r);
+    CHECK(r.epsilon == 0.005);
+    CHECK(r.exit_threshold == o.exit_threshold);
+    CHECK(r.exit_window == 17);
+    std::remove(p.c_str());
+
+    TrackerOptions unset;
+    CHECK_THROWS_AS(write_options_file(p, unset), std::invalid_argument);
+}
+
+TEST_CASE("options file: comments, blanks, spacing; missing keys keep the caller's values") {
+    const std::string p = write_text("partial", "# header\n\n   exit_threshold=0.5   # trailing comment\n\t\n");
+    TrackerOptions o;
+    o.epsilon = 0.04;
+    o.exit_window = 7;
+    read_options_file(p, o);
+    CHECK(o.exit_threshold == 0.5);
+    CHECK(o.epsilon == 0.04);
+    CHECK(o.exit_window == 7);
+    std::remove(p.c_str());
+}
+
+TEST_CASE("options file: bad content is reported with file and line") {
+    auto has = [](const std::string& e, const std::string& part) { return e.find(part) != std::string::npos; };
+    std::string e = error_of(write_text("unknown", "odin_epsilon = 0.01\nepsilon = 0.02\n"));
+    CHECK(has(e, ":2: unknown key 'epsilon'"));
+    e = error_of(write_text("twice", "exit_window = 3\nexit_window = 4\n"));
+    CHECK(has(e, ":2: 'exit_window' is set twice"));
+    e = error_of(write_text("noeq", "odin_epsilon 0.01\n"));
+    CHECK(has(e, ":1: expected 'key = value'"));
+    e = error_of(write_text("neg", "odin_epsilon = -0.01\n"));
+    CHECK(has(e, ":1: odin_epsilon must be >= 0"));
+    e = error_of(write_text("nan", "exit_threshold = nan\n"));
+    CHECK(has(e, ":1: exit_threshold must be a finite number"));
+    e = error_of(write_text("window", "exit_window = 2.5\n"));
+    CHECK(has(e, ":1: exit_window must be an integer"));
+    e = error_of(write_text("window0", "exit_window = 0\n"));
+    CHECK(has(e, ":1: exit_window must be an integer"));
+    e = error_of(write_text("empty_value", "exit_threshold =\n"));
+    CHECK(has(e, ":1: exit_threshold must be a finite number"));
+    e = error_of(path_for("does_not_exist"));
+    CHECK(has(e, "cannot open the options file"));
+}

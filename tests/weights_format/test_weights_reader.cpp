@@ -1,0 +1,216 @@
+// The weights reader accepts a good file and rejects each kind of corruption with its own
+// message, never reading out of bounds. Works on testdata/tiny.exot (make_tiny_weights).
+#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "tests/support/test_support.h"
+#include "tracker/model/model_config.h"
+#include "tracker/model/param_spec.h"
+#include "weights_format/weights_file.h"
+
+using namespace exot;
+using exot_test::read_bytes;
+using exot_test::write_bytes;
+
+namespace {
+
+std::string tiny() { return exot_test::testdata_dir() + "/tiny.exot"; }
+
+template <typename T>
+T get(const std::vector<uint8_t>& b, size_t off) {
+    T v;
+    std::memcpy(&v, b.data() + off, sizeof v);
+    return v;
+}
+template <typename T>
+void put(std::vector<uint8_t>& b, size_t off, T v) {
+    std::memcpy(b.data() + off, &v, sizeof v);
+}
+
+// Header fields (FORMAT.md).
+size_t table_off(const std::vector<uint8_t>& b) { return get<uint64_t>(b, 40); }
+size_t data_off(const std::vector<uint8_t>& b) { return get<uint64_t>(b, 56); }
+size_t entry(const std::vector<uint8_t>& b, size_t i) { return table_off(b) + 128 * i; }
+
+void fix_table_crc(std::vector<uint8_t>& b) {
+    const uint64_t n = get<uint64_t>(b, 48);
+    put<uint32_t>(b, 76, crc32(b.data() + table_off(b), n * 128));
+}
+
+// Loads the mutated bytes and returns the error message ("" if accepted, config and shapes included).
+std::string load_error(const std::vector<uint8_t>& bytes) {
+    const std::string path = exot_test::testdata_dir() + "/corrupt.exot";
+    write_bytes(path, bytes);
+    try {
+        WeightsFile f(path);
+        check_params(f, parse_exot_config(f.config()));
+    } catch (const WeightsError& e) {
+        const std::string m = e.what();
+        CHECK(m.rfind(path + ": ", 0) == 0);          // names the file
+        CHECK(m.find('\n') == std::string::npos);     // one line
+        return m;
+    }
+    return "";
+}
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+}  // namespace
+
+TEST_CASE("a good file loads and every tensor is where the table says") {
+    WeightsFile f(tiny());
+    const ExotConfig cfg = parse_exot_config(f.config());
+    check_params(f, cfg);
+    CHECK(cfg.hidden_dim == 32);
+    CHECK(cfg.num_heads == 4);
+    CHECK(f.tensors().size() == expected_params(cfg).size());
+    for (const TensorInfo& t : f.tensors()) {
+        CHECK(reinterpret_cast<uintptr_t>(t.data) % 64 == 0);
+        CHECK(crc32(t.data, t.nbytes) == t.crc32);
+    }
+}
+
+TEST_CASE("missing and empty files") {
+    CHECK_THROWS_WITH_AS(WeightsFile("/nonexistent/x.exot"), doctest::Contains("cannot open"), WeightsError);
+    CHECK(contains(load_error({}), "empty"));
+}
+
+TEST_CASE("truncated at any point") {
+    const std::vector<uint8_t> good = read_bytes(tiny());
+    for (size_t cut : {size_t(1), size_t(64), size_t(127), size_t(128), size_t(300), table_off(good) + 5,
+                       data_off(good), data_off(good) + 1000, good.size() / 2, good.size() - 1}) {
+        std::vector<uint8_t> b(good.begin(), good.begin() + static_cast<long>(cut));
+        const std::string m = load_error(b);
+        INFO("cut at " << cut << ": " << m);
+        CHECK(contains(m, "truncated"));
+    }
+}
+
+TEST_CASE("bad magic and version") {
+    std::vector<uint8_t> b = read_bytes(tiny());
+    b[0] = 'X';
+    CHECK(contains(load_error(b), "bad magic"));
+    b = read_bytes(tiny());
+    put<uint32_t>(b, 8, 7);
+    CHECK(contains(load_error(b), "unsupported version 7"));
+}
+
+TEST_CASE("sections and offsets past the end") {
+    std::vector<uint8_t> b = read_bytes(tiny());
+    put<uint64_t>(b, 32, uint64_t(1) << 62);  // config size overflowing
+    CHECK(contains(load_error(b), "config section"));
+    b = read_bytes(tiny());
+    put<uint64_t>(b, 48, 1000000);  // tensor count
+    CHECK(contains(load_error(b), "implausible tensor count"));
+    b = read_bytes(tiny());
+    put<uint64_t>(b, entry(b, 3) + 104, get<uint64_t>(b, 64));  // tensor offset = data size
+    fix_table_crc(b);
+    CHECK(contains(load_error(b), "past the end of the data section"));
+    b = read_bytes(tiny());
+    put<uint64_t>(b, entry(b, 3) + 104, ~uint64_t(0) - 63);  // huge, aligned offset: overflow-safe
+    fix_table_crc(b);
+    CHECK(contains(load_error(b), "past the end"));
+}
+
+TEST_CASE("table edits are caught by the table checksum") {
+    std::vector<uint8_t> b = read_bytes(tiny());
+    b[entry(b, 2) + 90] ^= 1;  // a dimension, without fixing the checksum
+    CHECK(contains(load_error(b), "table checksum mismatch"));
+}
+
+TEST_CASE("wrong shape for the config") {
+    std::vector<uint8_t> b = read_bytes(tiny());
+    // bottleneck.bias [32] -> [2,16]: same bytes, consistent table, but not what the config implies.
+    const WeightsFile f(tiny());
+    size_t idx = 0;
+    while (f.tensors()[idx].name != "bottleneck.bias") ++idx;
+    put<uint32_t>(b, entry(b, idx) + 84, 2);
+    put<uint32_t>(b, entry(b, idx) + 88, 2);
+    put<uint32_t>(b, entry(b, idx) + 92, 16);
+    fix_table_crc(b);
+    const std::string m = load_error(b);
+    CHECK(contains(m, "tensor 'bottleneck.bias' has shape [2,16], the config implies [32]"));
+    // nbytes inconsistent with the shape
+    b = read_bytes(tiny());
+    put<uint64_t>(b, entry(b, idx) + 112, 4);
+    fix_table_crc(b);
+    CHECK(contains(load_error(b), "does not match shape"));
+}
+
+TEST_CASE("flipped data byte is caught by the tensor checksum") {
+    std::vector<uint8_t> b = read_bytes(tiny());
+    const size_t off = data_off(b) + get<uint64_t>(b, entry(b, 5) + 104) + 3;
+    b[off] ^= 0x10;
+    CHECK(contains(load_error(b), "checksum mismatch (corrupt data)"));
+}
+
+TEST_CASE("NaN and Inf weights") {
+    for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+        std::vector<uint8_t> b = read_bytes(tiny());
+        const size_t e = entry(b, 0);  // conv1.weight, float32
+        const size_t off = data_off(b) + get<uint64_t>(b, e + 104);
+        put<float>(b, off + 4 * 10, bad);
+        put<uint32_t>(b, e + 120, crc32(b.data() + off, get<uint64_t>(b, e + 112)));
+        fix_table_crc(b);
+        const std::string m = load_error(b);
+        CHECK(contains(m, std::isnan(bad) ? "non-finite value NaN at element 10" : "non-finite value Inf"));
+    }
+}
+
+TEST_CASE("config errors") {
+    std::vector<uint8_t> b = read_bytes(tiny());
+    const size_t cfg_off = get<uint64_t>(b, 24), cfg_size = get<uint64_t>(b, 32);
+    std::string text(reinterpret_cast<const char*>(b.data() + cfg_off), cfg_size);
+    const size_t p = text.find("num_heads = 4");
+    REQUIRE(p != std::string::npos);
+    text.replace(p, 13, "num_heads = 5");  // same length: 32 % 5 != 0
+    std::memcpy(b.data() + cfg_off, text.data(), cfg_size);
+    put<uint32_t>(b, 72, crc32(b.data() + cfg_off, cfg_size));
+    CHECK(contains(load_error(b), "config key 'num_heads' does not divide hidden_dim"));
+    b[cfg_off + 3] ^= 0x20;  // without fixing the checksum
+    CHECK(contains(load_error(b), "config checksum mismatch"));
+}
+
+TEST_CASE("a buffer in memory reads like the file") {
+    const std::vector<uint8_t> b = read_bytes(tiny());
+    const WeightsFile mapped(tiny());
+    const WeightsFile copy(b.data(), b.size(), "in-memory");
+    REQUIRE(copy.tensors().size() == mapped.tensors().size());
+    for (size_t i = 0; i < copy.tensors().size(); ++i) {
+        const TensorInfo &a = copy.tensors()[i], &m = mapped.tensors()[i];
+        CHECK(a.name == m.name);
+        CHECK(reinterpret_cast<uintptr_t>(a.data) % 64 == 0);
+        CHECK(std::memcmp(a.data, m.data, a.nbytes) == 0);
+    }
+    CHECK(copy.config().items() == mapped.config().items());
+    // The copy is private: the caller's buffer may go away.
+    std::vector<uint8_t> tmp = b;
+    const WeightsFile own(tmp.data(), tmp.size(), "temporary");
+    tmp.assign(tmp.size(), 0);
+    CHECK(crc32(own.tensors()[0].data, own.tensors()[0].nbytes) == own.tensors()[0].crc32);
+    CHECK_THROWS_WITH_AS(WeightsFile(b.data(), 0, "nothing"), "nothing: file is empty", WeightsError);
+    CHECK_THROWS_WITH_AS(WeightsFile(b.data(), 100, "short"), doctest::Contains("short: truncated"), WeightsError);
+}
+
+TEST_CASE("names and config text with control characters keep messages on one line") {
+    std::vector<uint8_t> b = read_bytes(tiny());
+    b[entry(b, 2) + 3] = '\n';  // a tensor name with a line break
+    fix_table_crc(b);
+    CHECK(contains(load_error(b), "tensor #2: name has a control character"));
+
+    b = read_bytes(tiny());
+    const size_t cfg_off = get<uint64_t>(b, 24), cfg_size = get<uint64_t>(b, 32);
+    std::string text(reinterpret_cast<const char*>(b.data() + cfg_off), cfg_size);
+    const size_t p = text.find("num_heads = 4");
+    REQUIRE(p != std::string::npos);
+    text[p + 12] = '\x1b';  // "num_heads = <ESC>": not an integer, and a terminal escape
+    std::memcpy(b.data() + cfg_off, text.data(), cfg_size);
+    put<uint32_t>(b, 72, crc32(b.data() + cfg_off, cfg_size));
+    const std::string m = load_error(b);
+    CHECK(contains(m, "config key 'num_heads' is not an integer: '\\x1b'"));
+    CHECK(m.find('\x1b') == std::string::npos);
+}

@@ -1,0 +1,185 @@
+// The public API (exot/exot.h) over the internal tracker: converts the caller's frames,
+// maps results, and keeps every internal type out of the public header.
+#include <exot/exot.h>  // the public API, included as its users include it
+
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <stdexcept>
+
+#include "engine/thread_pool.h"
+#include "tracker/model/exot_network.h"
+#include "tracker/core/exot_tracker.h"
+#include "tracker/io/image_codec.h"
+
+#ifndef EXOT_VERSION
+#define EXOT_VERSION "unknown"
+#endif
+
+namespace exot {
+namespace api {
+
+namespace {
+
+// The kernels run on one process-wide pool that takes one job at a time, so frames of
+// different Trackers called from different threads take turns.
+std::mutex& network_mutex() {
+    static std::mutex m;
+    return m;
+}
+
+exot::PixelFormat internal_format(PixelFormat f) {
+    switch (f) {
+        case PixelFormat::RGB8: return exot::PixelFormat::RGB8;
+        case PixelFormat::BGR8: return exot::PixelFormat::BGR8;
+        case PixelFormat::RGBA8: return exot::PixelFormat::RGBA8;
+        case PixelFormat::BGRA8: return exot::PixelFormat::BGRA8;
+        case PixelFormat::GRAY8: return exot::PixelFormat::GRAY8;
+    }
+    throw std::invalid_argument("exot: unknown pixel format " + std::to_string(static_cast<int>(f)));
+}
+
+exot::Image to_image(const FrameView& v, const char* what) {
+    const exot::PixelFormat fmt = internal_format(v.format);
+    if (v.width <= 0 || v.height <= 0)
+        throw std::invalid_argument(std::string(what) + ": frame size must be positive (got " +
+                                    std::to_string(v.width) + "x" + std::to_string(v.height) + ")");
+    const size_t stride = v.stride ? v.stride : static_cast<size_t>(v.width) * bytes_per_pixel(fmt);
+    try {
+        return image_from_pixels(v.data, v.width, v.height, stride, fmt);
+    } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(std::string(what) + ": " + e.what());
+    }
+}
+
+exot::Box to_box(const Box& b) { return exot::Box{b.x, b.y, b.w, b.h}; }
+
+}  // namespace
+
+struct Model::Impl {
+    std::shared_ptr<const ExotWeights> weights;
+};
+
+Model::Model(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Model::~Model() = default;
+
+std::shared_ptr<const Model> Model::load(const std::string& path) { return load(path, Precision::FP32); }
+
+std::shared_ptr<const Model> Model::load(const std::string& path, Precision precision) {
+    auto impl = std::make_unique<Impl>();
+    try {
+        impl->weights = ExotWeights::load(path, precision == Precision::BF16 ? exot::Precision::Bf16 : exot::Precision::Fp32);
+    } catch (const std::runtime_error&) {
+        throw;
+    } catch (const std::exception& e) {
+        throw std::runtime_error(path + ": " + e.what());
+    }
+    return std::shared_ptr<const Model>(new Model(std::move(impl)));
+}
+
+bool Model::exit_aware() const { return impl_->weights->cfg.ood_head; }
+int Model::search_size() const { return impl_->weights->cfg.search_size; }
+int Model::template_size() const { return impl_->weights->cfg.template_size; }
+double Model::default_epsilon() const { return impl_->weights->cfg.odin_epsilon; }
+int Model::default_exit_window() const { return impl_->weights->cfg.exit_window; }
+double Model::default_exit_threshold() const { return impl_->weights->cfg.exit_threshold; }
+
+Precision Model::precision() const {
+    return impl_->weights->precision == exot::Precision::Bf16 ? Precision::BF16 : Precision::FP32;
+}
+
+std::string Model::describe() const {
+    const ExotConfig& c = impl_->weights->cfg;
+    return c.model + ": search " + std::to_string(c.search_size) + " px, template " + std::to_string(c.template_size) +
+           " px, width " + std::to_string(c.hidden_dim) + ", " + std::to_string(c.enc_layers) + "+" +
+           std::to_string(c.dec_layers) + " transformer layers, " + (c.ood_head ? "exit-aware" : "no OOD head") + ", " +
+           precision_name(impl_->weights->precision);
+}
+
+struct Tracker::Impl {
+    std::shared_ptr<const Model> model;  // keeps the weights alive
+    ExotTracker tracker;
+    Impl(std::shared_ptr<const Model> m, std::shared_ptr<const ExotWeights> w, const TrackerOptions& o)
+        : model(std::move(m)), tracker(std::move(w), o) {}
+};
+
+Tracker::Tracker(std::shared_ptr<const Model> model, const Options& options) {
+    if (!model) throw std::invalid_argument("exot::api::Tracker: null model");
+    if (!std::isfinite(options.epsilon))
+        throw std::invalid_argument("exot::api::Tracker: epsilon is not a finite number");
+    TrackerOptions o;
+    o.epsilon = options.epsilon;
+    o.exit_window = options.exit_window;
+    o.exit_threshold = options.exit_threshold;
+    o.odin = options.odin;
+    std::shared_ptr<const ExotWeights> weights = model->impl_->weights;
+    impl_ = std::make_unique<Impl>(std::move(model), std::move(weights), o);
+}
+
+Tracker::~Tracker() = default;
+Tracker::Tracker(Tracker&&) noexcept = default;
+Tracker& Tracker::operator=(Tracker&&) noexcept = default;
+
+void Tracker::init(const FrameView& frame, const Box& box) {
+    if (!impl_) throw std::runtime_error("exot::api::Tracker::init: the tracker was moved from");
+    const exot::Image im = to_image(frame, "exot::api::Tracker::init");
+    std::lock_guard<std::mutex> lock(network_mutex());
+    try {
+        impl_->tracker.initialize(im, to_box(box));
+    } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(std::string("exot::api::Tracker::init: ") + e.what());
+    }
+}
+
+TrackOutput Tracker::track(const FrameView& frame) {
+    if (!impl_) throw std::runtime_error("exot::api::Tracker::track: the tracker was moved from");
+    if (!impl_->tracker.initialized()) throw std::runtime_error("exot::api::Tracker::track: call init() first");
+    const auto t0 = std::chrono::steady_clock::now();
+    const exot::Image im = to_image(frame, "exot::api::Tracker::track");
+    FrameResult r;
+    {
+        std::lock_guard<std::mutex> lock(network_mutex());
+        r = impl_->tracker.track(im);
+    }
+    TrackOutput out;
+    out.frame = r.frame;
+    out.box = Box{r.box.x, r.box.y, r.box.w, r.box.h};
+    out.conf = r.conf;
+    out.score = r.score;
+    out.score_perturbed = r.score_perturbed;
+    out.score_avg = r.score_avg;
+    out.exit = r.exit;
+    out.non_finite = r.non_finite;
+    center_offset(r.box, im.width, im.height, &out.center_offset_x, &out.center_offset_y);
+    out.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+}
+
+bool Tracker::initialized() const { return impl_ && impl_->tracker.initialized(); }
+double Tracker::epsilon() const { return impl_ ? impl_->tracker.epsilon() : 0; }
+int Tracker::exit_window() const { return impl_ ? impl_->tracker.exit_decision().window() : 0; }
+double Tracker::exit_threshold() const { return impl_ ? impl_->tracker.exit_decision().threshold() : 0; }
+
+void set_num_threads(int threads) {
+    if (threads < 1 || threads > 256)
+        throw std::invalid_argument("exot::api::set_num_threads: threads must be in 1..256 (got " +
+                                    std::to_string(threads) + ")");
+    std::lock_guard<std::mutex> lock(network_mutex());
+    exot::set_num_threads(threads);
+}
+
+int num_threads() { return exot::num_threads(); }
+
+Image load_image(const std::string& path) {
+    exot::Image im = exot::load_image(path);
+    Image out;
+    out.width = im.width;
+    out.height = im.height;
+    out.rgb = std::move(im.rgb);
+    return out;
+}
+
+std::string version() { return EXOT_VERSION; }
+
+}  // namespace api
+}  // namespace exot

@@ -1,0 +1,7 @@
+# cli: the exot command, one file per subcommand (parse, call the library, print).
+file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(exot ${cli_srcs})
+target_link_libraries(exot PRIVATE exot_eval exot_bench exot_viz exot_io exot_core)
+if(EXOT_STATIC)
+  target_link_options(exot PRIVATE -static)
+endif()

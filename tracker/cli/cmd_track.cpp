@@ -1,0 +1,236 @@
+// `exot track`: follow the target through a folder of frames, a video file or a camera, and
+// write results.tsv, JSON lines on stdout, and/or annotated frames with the exit plot.
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <vector>
+
+#include "engine/thread_pool.h"
+#include "tracker/cli/commands.h"
+#include "tracker/cli/args.h"
+#include "tracker/cli/tracker_options.h"
+#include "tracker/eval/dataset.h"
+#include "tracker/core/exot_tracker.h"
+#include "tracker/io/frame_source.h"
+#include "tracker/io/reference_table.h"
+#include "tracker/io/results_json.h"
+#include "tracker/io/results_table.h"
+#include "tracker/io/tensor_dump.h"
+#include "tracker/viz/visualize.h"
+
+namespace exot {
+namespace {
+
+const char* kTrackUsage =
+    "usage: exot track --weights W.exot (--frames DIR|VIDEO | --camera N) [--init x,y,w,h]\n"
+    "                  [--out results.tsv] [--jsonl] [--visualize OUT_DIR|OUT.mp4|OUT.avi] [--max-frames N]\n"
+    "                  [--threads N] [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--exit-hold 0|1]\n"
+    "                  [--no-odin]\n"
+    "                  [--config OPTIONS.txt] [--dump DIR] [--replay REF.tsv] [--precision fp32|bf16] [--quiet]\n"
+    "--frames takes a folder of PNG/JPEG frames (name order; --init defaults to DIR/init.txt), a\n"
+    "sequence folder in the TREK-150 layout (DIR/img/, DIR/groundtruth_rect.txt: --init defaults to\n"
+    "its first box) or a video file (dynamic build only); --camera N reads /dev/videoN until\n"
+    "--max-frames or Ctrl-C.\n"
+    "At least one output: --out writes results.tsv; --jsonl prints one JSON object per frame on\n"
+    "stdout (everything else goes to stderr); --visualize writes annotated frames into a folder\n"
+    "(or a .mp4/.avi video) and the exit plot (OUT/exit_plot.png).\n"
+    "--config reads odin_epsilon, exit_threshold, exit_window ('key = value' lines, as written by\n"
+    "'exot calibrate --out'); --epsilon, --exit-window and --exit-threshold override it.\n"
+    "--exit-hold 1 keeps the search region where the target was last seen on frames scored below\n"
+    "the exit threshold (the file's exit_hold key is the default; upstream EXOT has no hold).\n"
+    "--precision bf16 runs the convolutions and linear layers on bf16 weights and activations with\n"
+    "fp32 sums (AVX512_BF16 only; an error elsewhere); fp32, the default, is the parity mode.";
+
+struct ReplayStats {
+    int frames = 0, agree = 0;
+    double box_err = 0, conf_err = 0, score_err = 0;  // worst, box in units of the crop size
+};
+
+volatile std::sig_atomic_t g_stop = 0;
+extern "C" void on_interrupt(int) { g_stop = 1; }
+
+// Ground truth beside a folder's frames (groundtruth_rect.txt or groundtruth.txt), for the
+// visualisation only; an unreadable file is reported and ignored.
+std::vector<Box> ground_truth_beside(const std::string& folder, std::FILE* human) {
+    if (folder.empty()) return {};
+    for (const char* name : {"groundtruth_rect.txt", "groundtruth.txt"}) {
+        const std::string path = folder + "/" + name;
+        if (!std::filesystem::is_regular_file(path)) continue;
+        try {
+            return read_ground_truth(path);
+        } catch (const std::exception& e) {
+            std::fprintf(human, "exot track: note: ignoring the ground truth: %s\n", e.what());
+            return {};
+        }
+    }
+    return {};
+}
+
+}  // namespace
+
+int cmd_track(int argc, char** argv) {
+    CliArgs a(argc, argv,
+              {"weights", "frames", "camera", "init", "out", "visualize", "max-frames", "threads", "epsilon",
+               "exit-window", "exit-threshold", "exit-hold", "dump", "replay", "config", "precision"},
+              {"no-odin", "quiet", "jsonl", "help"});
+    if (a.flag("help")) {
+        std::puts(kTrackUsage);
+        return 0;
+    }
+    const std::string weights = a.required("weights");
+    Precision precision = Precision::Fp32;
+    if (a.has("precision") && !parse_precision(a.str("precision"), &precision))
+        throw UsageError("--precision must be fp32 or bf16");
+    require_precision(precision);   // before opening the source
+    if (a.has("frames") == a.has("camera")) throw UsageError("give exactly one of --frames DIR|VIDEO and --camera N");
+    const bool jsonl = a.flag("jsonl");
+    if (!a.has("out") && !jsonl && !a.has("visualize"))
+        throw UsageError("nothing to write: give --out results.tsv, --jsonl and/or --visualize OUT");
+    const int camera = a.has("camera") ? a.integer("camera", 0, 0, 1 << 20) : -1;
+    const int max_frames = a.integer("max-frames", -1, 1, 1 << 30);
+    const TrackerOptions opt = tracker_options(a);
+    set_num_threads(a.integer("threads", default_threads(), 1, 256));
+    const bool quiet = a.flag("quiet");
+    // With --jsonl stdout carries nothing but the JSON lines.
+    std::FILE* human = jsonl ? stderr : stdout;
+
+    // A benchmark sequence folder (TREK-150 layout: DIR/img/ and DIR/groundtruth_rect.txt) is
+    // tracked from its frames in img/, starting from the first ground-truth box.
+    std::string frames_arg = a.str("frames"), sequence_dir;
+    if (camera < 0 && std::filesystem::is_directory(frames_arg + "/img") && is_sequence_folder(frames_arg)) {
+        sequence_dir = frames_arg;
+        frames_arg += "/img";
+    }
+    std::unique_ptr<FrameSource> source = make_frame_source(frames_arg, camera);
+    Box init;
+    if (a.has("init")) {
+        init = parse_box(a.str("init"), "--init");
+    } else if (!sequence_dir.empty()) {
+        const Sequence seq = read_sequence(sequence_dir);
+        if (seq.size() == 0 || !seq.present(0))
+            throw UsageError(sequence_dir + ": the first frame has no ground-truth box; give --init x,y,w,h");
+        init = seq.ground_truth[0];
+    } else if (!source->folder().empty()) {
+        init = read_init_file(source->folder());
+    } else {
+        throw UsageError("--init x,y,w,h is required for a video or a camera");
+    }
+    std::fprintf(human, "source: %s\n", source->describe().c_str());
+    std::fflush(human);
+
+    TrackerOptions o = opt;
+    o.keep_intermediates = a.has("dump");
+    ExotTracker tracker(ExotWeights::load(weights, precision), o);
+    if (!tracker.exit_aware())
+        std::fprintf(stderr, "exot track: note: the weights have no OOD head; tracking without exit-awareness\n");
+    ReferenceTable ref;
+    const bool replay = a.has("replay");
+    if (replay) ref = read_reference_table(a.str("replay"));
+
+    std::unique_ptr<ResultsWriter> results;
+    if (a.has("out")) results = std::make_unique<ResultsWriter>(a.str("out"));
+    std::unique_ptr<Visualizer> vis;
+    std::vector<Box> truth;
+    if (a.has("visualize")) {
+        vis = std::make_unique<Visualizer>(a.str("visualize"), source->fps());
+        truth = ground_truth_beside(sequence_dir.empty() ? source->folder() : sequence_dir, human);
+    }
+    if (source->live()) std::signal(SIGINT, on_interrupt);
+
+    Image img;
+    std::string name;
+    size_t count = 0;
+    auto emit = [&](const FrameResult& r) {
+        if (results) results->write(r);
+        if (jsonl) {
+            std::fputs(format_json_line(r, img.width, img.height, name).c_str(), stdout);
+            std::fputc('\n', stdout);
+            std::fflush(stdout);
+        }
+        if (!quiet) {
+            if (r.frame == 0) std::fprintf(human, "%s\n", frame_table_header());
+            std::fprintf(human, "%s\n", format_frame_line(r).c_str());
+        }
+        if (vis) vis->add(img, r, count < truth.size() ? &truth[count] : nullptr);
+        ++count;
+    };
+
+    std::vector<double> ms;
+    ReplayStats rs;
+    try {
+        if (!source->next(img, &name)) throw std::runtime_error(source->describe() + ": no frames");
+        emit(tracker.initialize(img, init));
+        while (!g_stop && (max_frames < 0 || count < static_cast<size_t>(max_frames))) {
+            if (replay && count - 1 >= ref.rows.size()) break;
+            bool got = false;
+            try {
+                got = source->next(img, &name);
+            } catch (const std::exception&) {
+                if (g_stop) break;  // Ctrl-C interrupted the camera's wait for a frame
+                throw;
+            }
+            if (!got) break;
+            FrameResult r;
+            if (replay) {
+                const size_t k = count - 1, i = count;
+                if (static_cast<size_t>(ref.at(k, "frame")) != i)
+                    throw std::runtime_error(a.str("replay") + ": row " + std::to_string(k + 1) + " is not frame " +
+                                             std::to_string(i));
+                const Box state{ref.at(k, "crop_x"), ref.at(k, "crop_y"), ref.at(k, "crop_w"), ref.at(k, "crop_h")};
+                r = tracker.track_from(img, state, ref.at(k, "template_updated") != 0);
+                const double crop = tracker.network().config().search_size / ref.at(k, "resize_factor");
+                const double be = std::max({std::fabs(r.box.x - ref.at(k, "x")), std::fabs(r.box.y - ref.at(k, "y")),
+                                            std::fabs(r.box.w - ref.at(k, "w")), std::fabs(r.box.h - ref.at(k, "h"))}) /
+                                  crop;
+                const double ce = std::fabs(r.conf - ref.at(k, "conf_score"));
+                const double se =
+                    std::fabs(r.f_max - ref.at(k, "f_max")) / std::max(1.0, std::fabs(ref.at(k, "f_max")));
+                ++rs.frames;
+                rs.agree += be <= 2e-4 && ce <= 1e-4 && se <= 1e-4;
+                rs.box_err = std::max(rs.box_err, be);
+                rs.conf_err = std::max(rs.conf_err, ce);
+                rs.score_err = std::max(rs.score_err, se);
+            } else {
+                r = tracker.track(img);
+            }
+            emit(r);
+            ms.push_back(r.ms);
+            if (a.has("dump") && r.frame == 1) {
+                const OdinStepView odin = tracker.odin_step();
+                write_dump(a.str("dump"), collect_dump(tracker.network(), &odin));
+            }
+        }
+    } catch (...) {
+        // Keep what the run produced so far: the plot of the frames before the failure.
+        if (vis) try {
+                vis->finish(tracker.exit_decision().threshold());
+            } catch (...) {
+            }
+        throw;
+    }
+    if (source->live()) std::signal(SIGINT, SIG_DFL);
+
+    std::sort(ms.begin(), ms.end());
+    const double median = ms.empty() ? 0 : ms[ms.size() / 2];
+    std::fprintf(human, "tracked %zu frames (%zu after initialisation), median frame %.1f ms (%.1f fps), %d threads, %s",
+                 count, ms.size(), median, median > 0 ? 1000.0 / median : 0.0, num_threads(), precision_name(precision));
+    if (results) std::fprintf(human, " -> %s", a.str("out").c_str());
+    std::fprintf(human, "\n");
+    std::fprintf(human, "exit decision: epsilon %g, moving average over %d frames, exit below %g\n", tracker.epsilon(),
+                 tracker.exit_decision().window(), tracker.exit_decision().threshold());
+    if (vis) {
+        const std::string plot = vis->finish(tracker.exit_decision().threshold());
+        std::fprintf(human, "visualisation: %s, exit plot %s\n", a.str("visualize").c_str(), plot.c_str());
+    }
+    if (replay)
+        std::fprintf(human,
+                     "replay: %d/%d frames agree with the reference (box <= 2e-4 of the crop, conf and score <= 1e-4); "
+                     "worst: box %.3g of the crop, conf %.3g, score %.3g\n",
+                     rs.agree, rs.frames, rs.box_err, rs.conf_err, rs.score_err);
+    return 0;
+}
+
+}  // namespace exot

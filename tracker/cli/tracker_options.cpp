@@ -1,0 +1,43 @@
+#include "tracker/cli/tracker_options.h"
+
+#include <algorithm>
+#include <fstream>
+
+#include "engine/thread_pool.h"
+#include "tracker/io/options_file.h"
+
+namespace exot {
+
+TrackerOptions tracker_options(const CliArgs& a) {
+    TrackerOptions o;
+    if (a.has("config")) read_options_file(a.str("config"), o);
+    if (a.has("epsilon")) {
+        o.epsilon = a.number("epsilon", 0);
+        if (o.epsilon < 0) throw UsageError("--epsilon must be >= 0");
+    }
+    o.exit_window = a.integer("exit-window", o.exit_window, 1, 1 << 20);
+    if (a.has("exit-threshold")) o.exit_threshold = a.number("exit-threshold", 0);
+    o.exit_hold = a.integer("exit-hold", o.exit_hold, 0, 1);
+    o.odin = !a.flag("no-odin");
+    return o;
+}
+
+int default_threads() { return std::max(1, hardware_threads()); }
+
+Box parse_box(const std::string& s, const std::string& what) {
+    const std::vector<double> v = parse_number_list(s, what);
+    if (v.size() != 4) throw UsageError(what + " needs 4 numbers x,y,w,h, got '" + s + "'");
+    if (!(v[2] > 0) || !(v[3] > 0)) throw UsageError(what + " has zero or negative size: '" + s + "'");
+    return Box{v[0], v[1], v[2], v[3]};
+}
+
+Box read_init_file(const std::string& dir) {
+    std::ifstream f(dir + "/init.txt");
+    std::string line;
+    if (!f || !std::getline(f, line)) throw UsageError("--init x,y,w,h is required (no " + dir + "/init.txt)");
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    return parse_box(line, dir + "/init.txt");
+}
+
+
+}  // namespace exot

@@ -1,0 +1,22 @@
+// Pieces shared by the exot subcommands: options every tracking command takes, and frame and
+// box input with the error messages a user needs.
+#pragma once
+
+#include <string>
+
+#include "tracker/core/box.h"
+#include "tracker/cli/args.h"
+#include "tracker/core/exot_tracker.h"
+
+namespace exot {
+
+// --config FILE (an options file, tracker/io/options_file.h), then --epsilon, --exit-window,
+// --exit-threshold, --no-odin, which override the file's values.
+TrackerOptions tracker_options(const CliArgs& a);
+int default_threads();
+// "x,y,w,h" -> Box; UsageError for anything but 4 finite numbers with w, h > 0.
+Box parse_box(const std::string& s, const std::string& what);
+// DIR/init.txt (one "x,y,w,h" line), else a UsageError asking for --init.
+Box read_init_file(const std::string& dir);
+
+}  // namespace exot

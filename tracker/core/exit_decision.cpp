@@ -1,0 +1,14 @@
+#include "tracker/core/exit_decision.h"
+
+namespace exot {
+
+double ExitDecision::add(double score) {
+    history_.push_back(score);
+    if (static_cast<int>(history_.size()) > window_) history_.pop_front();
+    double sum = 0;  // at most W terms: summing afresh avoids drift over long runs
+    for (double s : history_) sum += s;
+    average_ = sum / static_cast<double>(history_.size());
+    return average_;
+}
+
+}  // namespace exot

@@ -1,0 +1,117 @@
+// The EXOT tracking loop: initialise on a frame and box; then per frame crop the search
+// region around the previous box, run the network, map the box back into the image, score
+// the target's presence, and every `update_interval` frames refresh the dynamic template
+// when the confidence is high enough. Crop, rounding and box rules follow upstream exactly.
+#pragma once
+
+#include <cmath>
+#include <functional>
+#include <memory>
+
+#include "tracker/core/box.h"
+#include "tracker/core/crop.h"
+#include "tracker/core/exit_decision.h"
+#include "tracker/model/exot_network.h"
+#include "tracker/core/image.h"
+#include "tracker/model/ood_gradient.h"
+
+namespace exot {
+
+struct TrackerOptions {
+    double epsilon = -1;        // ODIN step; < 0: the weights file's default
+    int exit_window = -1;       // moving-average frames; < 1: the file's default
+    double exit_threshold = NAN;  // NaN: the file's default
+    int exit_hold = -1;         // hold the search state on low-score frames: 0 off, 1 on, < 0 the file's default
+    bool odin = true;           // run the perturbation (otherwise score_perturbed = score)
+    bool keep_intermediates = false;
+};
+
+struct FrameResult {
+    int frame = 0;            // 0 = the initialisation frame
+    Box box;                  // output box in image pixels (after clip_box)
+    Box crop_state;           // the box the search crop was taken around
+    double resize_factor = 0;
+    float pred[4] = {0, 0, 0, 0};   // raw normalised (cx, cy, w, h) in the crop
+    float conf_logit = 0;
+    float conf = 0;           // sigmoid(conf_logit): the template-update score
+    float score = 0;          // S(x) on the unperturbed feature (max f for version ori)
+    float score_perturbed = 0;  // S(x_hat) after the ODIN step
+    float score_avg = 0;      // moving average of score_perturbed
+    bool exit = false;        // the tracker says the target is absent
+    int f_argmax = -1, f_pert_argmax = -1;
+    float f_max = 0, h_max = 0, g = 0;
+    bool template_updated = false;
+    // exit_hold: the frame's perturbed score was below the exit threshold (or its box had
+    // collapsed below 1/16 of the initial area), so `box` is the held
+    // search state (centred where the crop was, of the initial box's size; the prediction is in
+    // `pred`) and no template update ran.
+    bool held = false;
+    // The network produced a NaN or Inf (box, confidence, or an OOD output h, g, f before or
+    // after the ODIN step). The frame then carries no measurement: `box` is the box the crop
+    // was taken around (the previous state), the template is not updated, the exit decision
+    // is not fed (score_avg and exit repeat the previous frame's), and the raw fields (pred,
+    // conf, scores) are left as computed, for diagnosis.
+    bool non_finite = false;
+    double ms = 0;            // wall time of the frame
+    double ood_ms = 0;        // of which: the OOD head's forward on the search feature
+    double odin_ms = 0;       //           the ODIN step (gradient, perturbation, head re-run)
+    double template_ms = 0;   //           the template update (0 when none)
+};
+
+class ExotTracker {
+public:
+    ExotTracker(std::shared_ptr<const ExotWeights> weights, const TrackerOptions& opt = {});
+
+    // Throws std::invalid_argument for an empty frame or an unusable box (the state is then unchanged).
+    FrameResult initialize(const Image& frame, const Box& box);
+    FrameResult track(const Image& frame);
+    // Replay: crop around `state` instead of the tracker's own previous box, and replace the
+    // dynamic template only when `update_template` says so (the reference's decision).
+    FrameResult track_from(const Image& frame, const Box& state, bool update_template);
+
+    bool initialized() const { return initialized_; }
+    int frame_id() const { return frame_id_; }
+    const Box& state() const { return state_; }
+    bool exit_aware() const { return net_.ood_head() != nullptr; }
+    double epsilon() const { return epsilon_; }
+    ExotNetwork& network() { return net_; }
+    const ExitDecision& exit_decision() const { return exit_; }
+    // The ODIN step of the last tracked frame (gradient, sign tensor, x_hat and the head run on
+    // x_hat), for the dumps; all null when no step ran. The network's own OOD head keeps the
+    // unperturbed activations.
+    OdinStepView odin_step() const;
+    // Test hooks, to inject NaN or Inf; empty by default. `pre_search` runs when a frame's
+    // network inputs are ready (network().search_input(), sequence_pos(), sequence_mask()),
+    // `post_search` on the frame's raw box and confidence logit before the tracker reads them.
+    struct TestHooks {
+        std::function<void(ExotNetwork&)> pre_search;
+        std::function<void(float* pred_cxcywh, float* conf_logit)> post_search;
+    };
+    void set_test_hooks(TestHooks hooks) { hooks_ = std::move(hooks); }
+
+private:
+    FrameResult step(const Image& frame, const Box& state, int update_rule);
+    void set_template(const Image& frame, const Box& box, int slot);
+    // grad = d(-S)/dx of the network's head, x_hat = x - eps * sign, S(x_hat) on perturbed_head_.
+    void run_odin_step(OodHead& head);
+
+    ExotNetwork net_;
+    TrackerOptions opt_;
+    double epsilon_ = 0;
+    bool exit_hold_ = false;
+    ExitDecision exit_;
+    Crop crop_;
+    std::vector<uint8_t> feat_mask_;
+    std::vector<float> pos_;
+    std::unique_ptr<OodGradient> odin_grad_;
+    std::unique_ptr<OodHead> perturbed_head_;           // the OOD head re-run on x_hat
+    std::vector<float> odin_gradient_, odin_sign_, odin_x_hat_;
+    bool odin_ran_ = false;
+    TestHooks hooks_;
+    Box state_;
+    Box init_box_;  // the initial box: the target's size while exit_hold holds the search state
+    int frame_id_ = 0;
+    bool initialized_ = false;
+};
+
+}  // namespace exot

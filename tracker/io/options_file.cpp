@@ -1,0 +1,87 @@
+#include "tracker/io/options_file.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace exot {
+namespace {
+
+std::string trim(const std::string& s) {
+    const char* ws = " \t\r";
+    const size_t b = s.find_first_not_of(ws);
+    if (b == std::string::npos) return "";
+    return s.substr(b, s.find_last_not_of(ws) - b + 1);
+}
+
+// The shortest %.Ng form that parses back to exactly v.
+std::string shortest(double v) {
+    char buf[40];
+    for (int prec = 1; prec <= 17; ++prec) {
+        std::snprintf(buf, sizeof buf, "%.*g", prec, v);
+        if (std::strtod(buf, nullptr) == v) break;
+    }
+    return buf;
+}
+
+}  // namespace
+
+void read_options_file(const std::string& path, TrackerOptions& opt) {
+    std::ifstream f(path);
+    if (!f) throw std::runtime_error(path + ": cannot open the options file");
+    std::set<std::string> seen;
+    std::string raw;
+    for (int line_no = 1; std::getline(f, raw); ++line_no) {
+        const std::string where = path + ":" + std::to_string(line_no) + ": ";
+        const std::string line = trim(raw.substr(0, raw.find('#')));
+        if (line.empty()) continue;
+        const size_t eq = line.find('=');
+        if (eq == std::string::npos) throw std::runtime_error(where + "expected 'key = value', got '" + line + "'");
+        const std::string key = trim(line.substr(0, eq)), value = trim(line.substr(eq + 1));
+        if (key != "odin_epsilon" && key != "exit_threshold" && key != "exit_window")
+            throw std::runtime_error(where + "unknown key '" + key +
+                                     "' (known: odin_epsilon, exit_threshold, exit_window)");
+        if (!seen.insert(key).second) throw std::runtime_error(where + "'" + key + "' is set twice");
+        errno = 0;
+        char* end = nullptr;
+        if (key == "exit_window") {
+            const long w = std::strtol(value.c_str(), &end, 10);
+            if (value.empty() || *end != '\0' || errno == ERANGE || w < 1 || w > (1 << 20))
+                throw std::runtime_error(where + "exit_window must be an integer in 1..1048576, got '" + value + "'");
+            opt.exit_window = static_cast<int>(w);
+            continue;
+        }
+        const double v = std::strtod(value.c_str(), &end);
+        if (value.empty() || *end != '\0' || !std::isfinite(v))
+            throw std::runtime_error(where + key + " must be a finite number, got '" + value + "'");
+        if (key == "odin_epsilon") {
+            if (v < 0) throw std::runtime_error(where + "odin_epsilon must be >= 0, got '" + value + "'");
+            opt.epsilon = v;
+        } else {
+            opt.exit_threshold = v;
+        }
+    }
+    if (f.bad()) throw std::runtime_error(path + ": read error");
+}
+
+void write_options_file(const std::string& path, const TrackerOptions& opt, const std::string& comment) {
+    if (!(opt.epsilon >= 0) || !std::isfinite(opt.epsilon) || opt.exit_window < 1 || !std::isfinite(opt.exit_threshold))
+        throw std::invalid_argument("write_options_file: epsilon, exit_window and exit_threshold must all be set");
+    std::ostringstream out;
+    std::istringstream c(comment);
+    for (std::string l; std::getline(c, l);) out << "# " << l << "\n";
+    out << "odin_epsilon = " << shortest(opt.epsilon) << "\n"
+        << "exit_threshold = " << shortest(opt.exit_threshold) << "\n"
+        << "exit_window = " << opt.exit_window << "\n";
+    std::ofstream f(path, std::ios::trunc);
+    f << out.str();
+    f.flush();
+    if (!f) throw std::runtime_error(path + ": cannot write the options file");
+}
+
+}  // namespace exot

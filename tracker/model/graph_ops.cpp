@@ -1,0 +1,80 @@
+#include "tracker/model/graph_ops.h"
+
+#include "kernels/ops/elementwise.h"
+#include "kernels/ops/layer_norm.h"
+
+namespace exot {
+
+FeatureMap add_conv(Graph& g, const std::string& name, const Conv2dLayer& conv, const FeatureMap& in, bool relu,
+                    ValueId residual) {
+    const Conv2dShape& s = conv.s;
+    FeatureMap out;
+    out.h = conv_out_size(in.h, s.kh, s.stride, s.pad);
+    out.w = conv_out_size(in.w, s.kw, s.stride, s.pad);
+    out.c = s.cout;
+    out.id = g.value(name, Shape{out.h, out.w, out.c});
+    const size_t scratch_floats = conv2d_scratch_floats(conv, in.h, in.w);
+    const ValueId scratch = scratch_floats ? g.value(name + ".scratch", Shape{static_cast<int64_t>(scratch_floats)}) : -1;
+    std::vector<ValueId> inputs{in.id};
+    if (residual >= 0) inputs.push_back(residual);
+    std::vector<ValueId> outputs{out.id};
+    if (scratch >= 0) outputs.push_back(scratch);
+    // The residual (a block's input or its downsampled copy) is dead after this node: writing
+    // the output over it saves a buffer's worth of memory traffic in the memory-bound 1x1s.
+    if (residual >= 0 && conv2d_residual_may_be_output(conv, in.h, in.w)) g.reuse_buffer(out.id, residual);
+    const double macs = double(out.h) * out.w * s.cout * s.cin * s.kh * s.kw;
+    const Conv2dLayer* c = &conv;
+    const FeatureMap src = in;
+    const ValueId o = out.id;
+    Graph* gp = &g;
+    g.add_node(name, "conv", inputs, outputs, macs, [=] {
+        conv2d_nhwc(*c, gp->data(src.id), src.h, src.w, gp->data(o), residual >= 0 ? gp->data(residual) : nullptr,
+                    relu, scratch >= 0 ? gp->data(scratch) : nullptr);
+    });
+    return out;
+}
+
+ValueId add_linear(Graph& g, const std::string& name, const PackedMatrix& w, const float* bias, ValueId in,
+                   int64_t rows, int64_t lda, int64_t in_row_offset, bool relu, ValueId residual) {
+    const int64_t N = w.n(), K = w.k();
+    if (lda < 0) lda = K;
+    const ValueId out = g.value(name, Shape{rows, N});
+    std::vector<ValueId> inputs{in};
+    if (residual >= 0) inputs.push_back(residual);
+    const PackedMatrix* W = &w;
+    Graph* gp = &g;
+    g.add_node(name, "gemm", inputs, {out}, double(rows) * N * K, [=] {
+        GemmEpilogue ep;
+        ep.bias = bias;
+        ep.relu = relu;
+        if (residual >= 0) {
+            ep.residual = gp->data(residual);
+            ep.ldr = N;
+            // x + linear(x) as PyTorch rounds it: the residual joins the finished product.
+            ep.residual_after_sum = true;
+        }
+        gemm_packed(rows, gp->data(in) + in_row_offset * lda, lda, *W, gp->data(out), N, ep);
+    });
+    return out;
+}
+
+ValueId add_sum(Graph& g, const std::string& name, ValueId a, ValueId b) {
+    const ValueId out = g.value(name, g.shape(a));
+    const int64_t n = g.shape(a).numel();
+    Graph* gp = &g;
+    g.add_node(name, "add", {a, b}, {out}, 0, [=] { add(gp->data(a), gp->data(b), gp->data(out), n); });
+    return out;
+}
+
+ValueId add_layer_norm(Graph& g, const std::string& name, ValueId x, const float* gamma, const float* beta,
+                       float eps) {
+    const Shape s = g.shape(x);  // a copy: g.value() may reallocate the graph's value table
+    const ValueId out = g.value(name, s);
+    const int64_t rows = s[0], C = s.numel() / s[0];
+    Graph* gp = &g;
+    g.add_node(name, "layer_norm", {x}, {out}, 0,
+               [=] { layer_norm(rows, C, gp->data(x), nullptr, gamma, beta, eps, gp->data(out)); });
+    return out;
+}
+
+}  // namespace exot

@@ -1,0 +1,92 @@
+// The Generalized-ODIN out-of-distribution head of EXOT on the search region's bottleneck
+// feature x [feat, feat, hidden] (channel-last):
+//   reduce:  conv3x3/2 -> BN -> ReLU -> conv3x3 -> BN -> global average pool
+//   mlp:     Linear -> ReLU -> Linear -> ReLU
+//   h = Linear(u) (one logit per object class), g = sigmoid(BN1d(Linear(u))), f = h / g
+// The forward keeps what the hand-derived input gradient (ood_gradient.*) needs.
+#pragma once
+
+#include <vector>
+
+#include "engine/graph.h"
+#include "tracker/model/graph_ops.h"
+#include "tracker/model/layer_store.h"
+#include "tracker/model/model_config.h"
+
+namespace exot {
+
+class WeightsFile;
+
+struct OodHeadWeights {
+    const Conv2dLayer* conv1 = nullptr;   // stride 2, BN folded
+    const Conv2dLayer* conv2 = nullptr;   // BN folded
+    FoldedBatchNorm bn1, bn2;             // kept for the backward (scales of the folded convs)
+    const float* conv1_oihw = nullptr;    // raw weights, for the transposed convolutions
+    const float* conv2_oihw = nullptr;
+    const PackedMatrix* fc1 = nullptr;
+    const float* fc1_bias = nullptr;
+    const PackedMatrix* fc2 = nullptr;
+    const float* fc2_bias = nullptr;
+    const PackedMatrix* h = nullptr;
+    const float* h_bias = nullptr;
+    const float* g_weight = nullptr;      // [mlp2]
+    float g_bias = 0, g_bn_scale = 1, g_bn_shift = 0;
+    const float* fc1_weight = nullptr;    // raw [out, in] weights for the backward
+    const float* fc2_weight = nullptr;
+    const float* h_weight = nullptr;
+    int in_size = 0, in_channels = 0, reduce = 0, mlp1 = 0, mlp2 = 0, classes = 0;
+};
+
+// The head's parameters as the checkpoint holds them (conv OIHW, linear [out, in]), before any
+// packing. The pointers must outlive the weights built from them.
+struct OodHeadParams {
+    int in_size = 0, in_channels = 0, reduce = 0, mlp1 = 0, mlp2 = 0, classes = 0;
+    const float* conv1_oihw = nullptr;   // [reduce, in_channels, 3, 3], stride 2
+    const float* conv2_oihw = nullptr;   // [reduce, reduce, 3, 3]
+    FoldedBatchNorm bn1, bn2;            // the batch norms after conv1 / conv2, [reduce] each
+    const float* fc1_weight = nullptr;   // [mlp1, reduce]
+    const float* fc1_bias = nullptr;
+    const float* fc2_weight = nullptr;   // [mlp2, mlp1]
+    const float* fc2_bias = nullptr;
+    const float* h_weight = nullptr;     // [classes, mlp2]
+    const float* h_bias = nullptr;
+    const float* g_weight = nullptr;     // [mlp2]
+    float g_bias = 0, g_bn_scale = 1, g_bn_shift = 0;
+};
+
+// Folds the batch norms into the convolutions and packs every matrix into `store`.
+OodHeadWeights make_ood_head_weights(OodHeadParams p, LayerStore& store);
+OodHeadWeights load_ood_head(const WeightsFile& f, const ExotConfig& cfg, LayerStore& store);
+
+// The head's forward as its own graph: x is copied into the graph's input buffer, so the
+// same graph runs on the feature and on its perturbed copy.
+class OodHead {
+public:
+    explicit OodHead(const OodHeadWeights& w);
+
+    // x: [in_size, in_size, in_channels].
+    void forward(const float* x);
+
+    const OodHeadWeights& weights() const { return w_; }
+    const float* input() const { return input_.data(); }
+    const float* h() const { return h_.data(); }        // [classes]
+    const float* f() const { return f_.data(); }        // h / g
+    float g() const { return g_; }
+    float g_logit() const { return g_logit_; }          // after the batch norm, before the sigmoid
+    // Activations of the last forward, for the backward and the parity dumps.
+    const float* conv1_out() { return graph_.data(a1_); }     // before the ReLU, [in/2, in/2, reduce]
+    const float* reduce_out() { return graph_.data(a2_); }    // [in/2, in/2, reduce]
+    const float* pooled() { return graph_.data(pooled_); }    // [reduce]
+    const float* fc1_out() { return graph_.data(z1_); }       // before its ReLU
+    const float* fc2_out() { return graph_.data(z2_); }       // before its ReLU
+    Graph& graph() { return graph_; }
+
+private:
+    const OodHeadWeights& w_;
+    Graph graph_{"ood_head"};
+    std::vector<float> input_, h_, f_;
+    float g_ = 0, g_logit_ = 0;
+    ValueId a1_ = -1, a2_ = -1, pooled_ = -1, z1_ = -1, z2_ = -1;
+};
+
+}  // namespace exot
