@@ -4,17 +4,11 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "weights_format/key_value_text.h"
 #include "weights_format/weights_file.h"
 
 namespace exot {
 namespace {
-
-std::string trim(const std::string& s) {
-    size_t b = 0, e = s.size();
-    while (b < e && (s[b] == ' ' || s[b] == '\t' || s[b] == '\r')) ++b;
-    while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t' || s[e - 1] == '\r')) --e;
-    return s.substr(b, e - b);
-}
 
 bool valid_key(const std::string& k) {
     if (k.empty()) return false;
@@ -27,7 +21,7 @@ std::vector<std::string> split_commas(const std::string& v) {
     std::vector<std::string> out;
     std::stringstream ss(v);
     std::string item;
-    while (std::getline(ss, item, ',')) out.push_back(trim(item));
+    while (std::getline(ss, item, ',')) out.push_back(trim_blanks(item));
     return out;
 }
 
@@ -115,22 +109,12 @@ std::vector<int64_t> WeightsConfig::i64_list(const std::string& key) const {
 WeightsConfig parse_config(const std::string& text, const std::string& source) {
     WeightsConfig cfg;
     cfg.source = source;
-    std::stringstream ss(text);
-    std::string line;
-    int lineno = 0;
-    while (std::getline(ss, line)) {
-        ++lineno;
-        const std::string t = trim(line);
-        if (t.empty() || t[0] == '#') continue;
-        const size_t eq = t.find('=');
-        if (eq == std::string::npos)
-            throw WeightsError(source + ": config line " + std::to_string(lineno) + " has no '=': '" + quoted(t) + "'");
-        const std::string key = trim(t.substr(0, eq)), value = trim(t.substr(eq + 1));
-        if (!valid_key(key))
-            throw WeightsError(source + ": config line " + std::to_string(lineno) + " has a bad key: '" + quoted(key) + "'");
-        if (cfg.has(key))
-            throw WeightsError(source + ": config key '" + key + "' appears twice");
-        cfg.set(key, value);
+    for (const KeyValueLine& l : split_key_value_lines(text, KeyValueComments::WholeLine)) {
+        const std::string where = source + ": config line " + std::to_string(l.line_no);
+        if (!l.has_equals) throw WeightsError(where + " has no '=': '" + quoted(l.text) + "'");
+        if (!valid_key(l.key)) throw WeightsError(where + " has a bad key: '" + quoted(l.key) + "'");
+        if (cfg.has(l.key)) throw WeightsError(source + ": config key '" + l.key + "' appears twice");
+        cfg.set(l.key, l.value);
     }
     return cfg;
 }

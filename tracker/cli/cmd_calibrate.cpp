@@ -3,18 +3,15 @@
 // the options file that `exot track --config` reads.
 #include <cmath>
 #include <cstdio>
-#include <map>
-#include <memory>
 #include <string>
 #include <vector>
 
 #include "engine/thread_pool.h"
-#include "tracker/eval/calibration.h"
 #include "tracker/cli/commands.h"
 #include "tracker/cli/args.h"
 #include "tracker/cli/tracker_options.h"
 #include "tracker/eval/dataset.h"
-#include "tracker/eval/exit_metrics.h"
+#include "tracker/eval/epsilon_search.h"
 #include "tracker/io/options_file.h"
 
 namespace exot {
@@ -53,21 +50,6 @@ std::string fmt(double v, const char* f = "%.4f") {
     return buf;
 }
 
-// Pooled per-frame scores of a pass, frame order kept (sequence after sequence).
-struct Pooled {
-    std::vector<double> present, absent, avg_present, avg_absent;
-};
-
-Pooled pool(const std::vector<SequenceScores>& runs) {
-    Pooled p;
-    for (const SequenceScores& s : runs)
-        for (size_t i = 0; i < s.score_perturbed.size(); ++i) {
-            (s.present[i] ? p.present : p.absent).push_back(s.score_perturbed[i]);
-            (s.present[i] ? p.avg_present : p.avg_absent).push_back(s.score_avg[i]);
-        }
-    return p;
-}
-
 }  // namespace
 
 int cmd_calibrate(int argc, char** argv) {
@@ -100,36 +82,12 @@ int cmd_calibrate(int argc, char** argv) {
     const auto weights = ExotWeights::load(weights_path);
     const int window = window_opt >= 1 ? window_opt : weights->cfg.exit_window;
 
-    // One pass per epsilon; the passes are kept so the chosen epsilon need not be re-run.
-    std::map<double, std::vector<SequenceScores>> passes;
-    auto run_pass = [&](double eps) -> const std::vector<SequenceScores>& {
-        auto it = passes.find(eps);
-        if (it != passes.end()) return it->second;
-        TrackerOptions o;
-        o.epsilon = eps;
-        o.exit_window = window;
-        o.exit_hold = hold;
-        ExotTracker tracker(weights, o);
-        if (!tracker.exit_aware())
-            throw std::runtime_error(weights_path + ": the weights have no OOD head; there is no exit score to calibrate");
-        std::vector<SequenceScores> runs;
-        for (const Sequence& s : seqs) runs.push_back(track_sequence_scores(tracker, s));
-        return passes.emplace(eps, std::move(runs)).first->second;
-    };
-
-    size_t frames = 0, visible = 0, used = 0;
-    {
-        const auto& first = run_pass(grid[0]);
-        for (size_t i = 0; i < first.size(); ++i) {
-            const SequenceScores& s = first[i];
-            frames += s.score_perturbed.size();
-            for (bool p : s.present) visible += p;
-            if (!std::isnan(mean_present_score(s))) ++used;
-            else
-                std::fprintf(stderr, "exot calibrate: note: %s has no visible frame after its first box; "
-                                     "it does not count for epsilon\n", seqs[i].name.c_str());
-        }
-    }
+    EpsilonPasses passes(weights, weights_path, seqs, window, hold);
+    const PassFrameCounts counts = count_pass_frames(passes.at(grid[0]));
+    for (size_t i : counts.without_visible)
+        std::fprintf(stderr, "exot calibrate: note: %s has no visible frame after its first box; "
+                             "it does not count for epsilon\n", seqs[i].name.c_str());
+    const size_t frames = counts.frames, visible = counts.visible;
     if (visible == 0)
         throw std::runtime_error("no sequence has a visible frame after its first box; nothing to calibrate on");
     std::printf("calibrating %s on %zu sequences: %zu frames tracked after initialisation, %zu visible, %zu absent\n",
@@ -138,14 +96,7 @@ int cmd_calibrate(int argc, char** argv) {
     std::printf("%-10s  %s\n", "epsilon", "mean S(x_hat) over visible frames (mean over sequences)");
     std::vector<double> means;
     for (double eps : grid) {
-        const auto& runs = run_pass(eps);
-        double sum = 0;
-        size_t n = 0;
-        for (const SequenceScores& s : runs) {
-            const double m = mean_present_score(s);
-            if (!std::isnan(m)) sum += m, ++n;
-        }
-        means.push_back(n ? sum / static_cast<double>(n) : NAN);
+        means.push_back(mean_visible_score(passes.at(eps)));
         std::printf("%-10g  %s\n", eps, fmt(means.back(), "%.6f").c_str());
         std::fflush(stdout);
     }
@@ -156,49 +107,41 @@ int cmd_calibrate(int argc, char** argv) {
         std::printf("epsilon* = %g (highest mean; --halve would give %g as upstream)\n", choice.epsilon,
                     choice.best_epsilon / 2);
 
-    const std::vector<SequenceScores>& final_runs = run_pass(choice.epsilon);
-    const Pooled p = pool(final_runs);
-    if (p.avg_present.empty()) throw std::runtime_error("no visible frame to place the exit threshold on");
-    const double phi = present_threshold(p.avg_present, 0.95);
-    const double au = auroc(p.present, p.absent);
-    const Rates at95 = fpr_at_tpr(p.present, p.absent, 0.95);
-    const Rates at_phi = rates_at(p.avg_present, p.avg_absent, phi);
-    const UpstreamOodMetrics up = upstream_fpr_auroc(p.present, p.absent);
-
+    const std::vector<SequenceScores>& final_runs = passes.at(choice.epsilon);
+    const ExitThresholdChoice t = choose_exit_threshold(final_runs);
     std::printf("\nper sequence at epsilon* (upstream = lib/test/evaluation/tracker.py metric on per-frame S(x_hat)):\n");
     std::printf("%-32s %6s %6s %10s %8s %12s %12s %14s\n", "sequence", "frames", "absent", "mean S vis", "AUROC",
                 "FPR@95%TPR", "upstream AUC", "upstream thr");
     for (const SequenceScores& s : final_runs) {
-        std::vector<double> sp, sa;
-        split_by_presence(s.score_perturbed, s.present, sp, sa);
-        const UpstreamOodMetrics u = upstream_fpr_auroc(sp, sa);
-        std::printf("%-32s %6zu %6zu %10s %8s %12s %12s %14s\n", s.name.c_str(), s.score_perturbed.size(), sa.size(),
-                    fmt(mean_present_score(s)).c_str(), fmt(auroc(sp, sa)).c_str(),
-                    fmt(fpr_at_tpr(sp, sa).fpr).c_str(), fmt(u.auroc).c_str(), fmt(u.neg_threshold, "%.6g").c_str());
+        const SequenceSeparation q = sequence_separation(s);
+        std::printf("%-32s %6zu %6zu %10s %8s %12s %12s %14s\n", s.name.c_str(), q.frames, q.absent,
+                    fmt(q.mean_visible).c_str(), fmt(q.auroc).c_str(), fmt(q.fpr_at_tpr95).c_str(),
+                    fmt(q.upstream.auroc).c_str(), fmt(q.upstream.neg_threshold, "%.6g").c_str());
     }
 
     std::printf("\nall sequences pooled, epsilon* = %g, exit window %d:\n", choice.epsilon, window);
     std::printf("  phi = %.6g: %s of visible frames' moving average >= phi (target 95%%); FPR at phi %s "
                 "(absent frames the tracker would still call visible)\n",
-                phi, fmt(at_phi.tpr * 100, "%.1f%%").c_str(), fmt(at_phi.fpr).c_str());
-    std::printf("  per-frame S(x_hat): AUROC %s, FPR at 95%% TPR %s (threshold %s)\n", fmt(au).c_str(),
-                fmt(at95.fpr).c_str(), fmt(at95.threshold, "%.6g").c_str());
+                t.phi, fmt(t.at_phi.tpr * 100, "%.1f%%").c_str(), fmt(t.at_phi.fpr).c_str());
+    std::printf("  per-frame S(x_hat): AUROC %s, FPR at 95%% TPR %s (threshold %s)\n", fmt(t.auroc).c_str(),
+                fmt(t.at_tpr95.fpr).c_str(), fmt(t.at_tpr95.threshold, "%.6g").c_str());
     std::printf("  upstream's metric on the same frames (absent frames as its positives, frame order): AUROC %s, "
                 "TNR %s, and its threshold choice neg_threshold = %s\n",
-                fmt(up.auroc).c_str(), fmt(up.tnr).c_str(), fmt(up.neg_threshold, "%.6g").c_str());
-    if (p.absent.empty()) std::printf("  (no absent frames: AUROC and FPR need some)\n");
+                fmt(t.upstream.auroc).c_str(), fmt(t.upstream.tnr).c_str(),
+                fmt(t.upstream.neg_threshold, "%.6g").c_str());
+    if (!t.has_absent) std::printf("  (no absent frames: AUROC and FPR need some)\n");
 
     if (a.has("out")) {
         TrackerOptions o;
         o.epsilon = choice.epsilon;
-        o.exit_threshold = phi;
+        o.exit_threshold = t.phi;
         o.exit_window = window;
         char comment[512];
         std::snprintf(comment, sizeof comment,
                       "exot calibrate: %zu sequences, %zu frames (%zu absent)%s\n"
                       "per-frame S(x_hat) AUROC %s, FPR at 95%% TPR %s; moving average at phi: TPR %s, FPR %s",
-                      seqs.size(), frames, frames - visible, halve ? ", epsilon halved" : "", fmt(au).c_str(),
-                      fmt(at95.fpr).c_str(), fmt(at_phi.tpr).c_str(), fmt(at_phi.fpr).c_str());
+                      seqs.size(), frames, frames - visible, halve ? ", epsilon halved" : "", fmt(t.auroc).c_str(),
+                      fmt(t.at_tpr95.fpr).c_str(), fmt(t.at_phi.tpr).c_str(), fmt(t.at_phi.fpr).c_str());
         write_options_file(a.str("out"), o, comment);
         std::printf("wrote %s (odin_epsilon, exit_threshold, exit_window) for 'exot track --config'\n",
                     a.str("out").c_str());

@@ -1,7 +1,6 @@
 // `exot track`: follow the target through a folder of frames, a video file or a camera, and
 // write results.tsv, JSON lines on stdout, and/or annotated frames with the exit plot.
 #include <algorithm>
-#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -15,10 +14,9 @@
 #include "tracker/eval/dataset.h"
 #include "tracker/core/exot_tracker.h"
 #include "tracker/io/frame_source.h"
-#include "tracker/io/reference_table.h"
 #include "tracker/io/results_json.h"
 #include "tracker/io/results_table.h"
-#include "tracker/io/tensor_dump.h"
+#include "tracker/io/source_tracking.h"
 #include "tracker/viz/visualize.h"
 
 namespace exot {
@@ -44,30 +42,8 @@ const char* kTrackUsage =
     "--precision bf16 runs the convolutions and linear layers on bf16 weights and activations with\n"
     "fp32 sums (AVX512_BF16 only; an error elsewhere); fp32, the default, is the parity mode.";
 
-struct ReplayStats {
-    int frames = 0, agree = 0;
-    double box_err = 0, conf_err = 0, score_err = 0;  // worst, box in units of the crop size
-};
-
 volatile std::sig_atomic_t g_stop = 0;
 extern "C" void on_interrupt(int) { g_stop = 1; }
-
-// Ground truth beside a folder's frames (groundtruth_rect.txt or groundtruth.txt), for the
-// visualisation only; an unreadable file is reported and ignored.
-std::vector<Box> ground_truth_beside(const std::string& folder, std::FILE* human) {
-    if (folder.empty()) return {};
-    for (const char* name : {"groundtruth_rect.txt", "groundtruth.txt"}) {
-        const std::string path = folder + "/" + name;
-        if (!std::filesystem::is_regular_file(path)) continue;
-        try {
-            return read_ground_truth(path);
-        } catch (const std::exception& e) {
-            std::fprintf(human, "exot track: note: ignoring the ground truth: %s\n", e.what());
-            return {};
-        }
-    }
-    return {};
-}
 
 }  // namespace
 
@@ -126,9 +102,8 @@ int cmd_track(int argc, char** argv) {
     ExotTracker tracker(ExotWeights::load(weights, precision), o);
     if (!tracker.exit_aware())
         std::fprintf(stderr, "exot track: note: the weights have no OOD head; tracking without exit-awareness\n");
-    ReferenceTable ref;
-    const bool replay = a.has("replay");
-    if (replay) ref = read_reference_table(a.str("replay"));
+    std::unique_ptr<ReferenceReplay> replay;
+    if (a.has("replay")) replay = std::make_unique<ReferenceReplay>(a.str("replay"));
 
     std::unique_ptr<ResultsWriter> results;
     if (a.has("out")) results = std::make_unique<ResultsWriter>(a.str("out"));
@@ -136,14 +111,17 @@ int cmd_track(int argc, char** argv) {
     std::vector<Box> truth;
     if (a.has("visualize")) {
         vis = std::make_unique<Visualizer>(a.str("visualize"), source->fps());
-        truth = ground_truth_beside(sequence_dir.empty() ? source->folder() : sequence_dir, human);
+        // The ground truth is for the visualisation only: an unreadable file is reported and ignored.
+        try {
+            truth = read_ground_truth_beside(sequence_dir.empty() ? source->folder() : sequence_dir);
+        } catch (const std::exception& e) {
+            std::fprintf(human, "exot track: note: ignoring the ground truth: %s\n", e.what());
+        }
     }
     if (source->live()) std::signal(SIGINT, on_interrupt);
 
-    Image img;
-    std::string name;
     size_t count = 0;
-    auto emit = [&](const FrameResult& r) {
+    auto emit = [&](const FrameResult& r, const Image& img, const std::string& name) {
         if (results) results->write(r);
         if (jsonl) {
             std::fputs(format_json_line(r, img.width, img.height, name).c_str(), stdout);
@@ -157,52 +135,14 @@ int cmd_track(int argc, char** argv) {
         if (vis) vis->add(img, r, count < truth.size() ? &truth[count] : nullptr);
         ++count;
     };
-
+    SourceTrackingOptions run;
+    run.max_frames = max_frames;
+    run.stop = &g_stop;
+    run.replay = replay.get();
+    run.dump_dir = a.str("dump");
     std::vector<double> ms;
-    ReplayStats rs;
     try {
-        if (!source->next(img, &name)) throw std::runtime_error(source->describe() + ": no frames");
-        emit(tracker.initialize(img, init));
-        while (!g_stop && (max_frames < 0 || count < static_cast<size_t>(max_frames))) {
-            if (replay && count - 1 >= ref.rows.size()) break;
-            bool got = false;
-            try {
-                got = source->next(img, &name);
-            } catch (const std::exception&) {
-                if (g_stop) break;  // Ctrl-C interrupted the camera's wait for a frame
-                throw;
-            }
-            if (!got) break;
-            FrameResult r;
-            if (replay) {
-                const size_t k = count - 1, i = count;
-                if (static_cast<size_t>(ref.at(k, "frame")) != i)
-                    throw std::runtime_error(a.str("replay") + ": row " + std::to_string(k + 1) + " is not frame " +
-                                             std::to_string(i));
-                const Box state{ref.at(k, "crop_x"), ref.at(k, "crop_y"), ref.at(k, "crop_w"), ref.at(k, "crop_h")};
-                r = tracker.track_from(img, state, ref.at(k, "template_updated") != 0);
-                const double crop = tracker.network().config().search_size / ref.at(k, "resize_factor");
-                const double be = std::max({std::fabs(r.box.x - ref.at(k, "x")), std::fabs(r.box.y - ref.at(k, "y")),
-                                            std::fabs(r.box.w - ref.at(k, "w")), std::fabs(r.box.h - ref.at(k, "h"))}) /
-                                  crop;
-                const double ce = std::fabs(r.conf - ref.at(k, "conf_score"));
-                const double se =
-                    std::fabs(r.f_max - ref.at(k, "f_max")) / std::max(1.0, std::fabs(ref.at(k, "f_max")));
-                ++rs.frames;
-                rs.agree += be <= 2e-4 && ce <= 1e-4 && se <= 1e-4;
-                rs.box_err = std::max(rs.box_err, be);
-                rs.conf_err = std::max(rs.conf_err, ce);
-                rs.score_err = std::max(rs.score_err, se);
-            } else {
-                r = tracker.track(img);
-            }
-            emit(r);
-            ms.push_back(r.ms);
-            if (a.has("dump") && r.frame == 1) {
-                const OdinStepView odin = tracker.odin_step();
-                write_dump(a.str("dump"), collect_dump(tracker.network(), &odin));
-            }
-        }
+        ms = track_source(tracker, *source, init, run, emit);
     } catch (...) {
         // Keep what the run produced so far: the plot of the frames before the failure.
         if (vis) try {
@@ -225,11 +165,13 @@ int cmd_track(int argc, char** argv) {
         const std::string plot = vis->finish(tracker.exit_decision().threshold());
         std::fprintf(human, "visualisation: %s, exit plot %s\n", a.str("visualize").c_str(), plot.c_str());
     }
-    if (replay)
+    if (replay) {
+        const ReplayStats& rs = replay->stats();
         std::fprintf(human,
                      "replay: %d/%d frames agree with the reference (box <= 2e-4 of the crop, conf and score <= 1e-4); "
                      "worst: box %.3g of the crop, conf %.3g, score %.3g\n",
                      rs.agree, rs.frames, rs.box_err, rs.conf_err, rs.score_err);
+    }
     return 0;
 }
 

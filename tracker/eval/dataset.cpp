@@ -101,6 +101,12 @@ std::vector<Box> read_ground_truth(const std::string& path) {
 
 bool is_sequence_folder(const std::string& dir) { return is_dir(dir) && !ground_truth_path(dir).empty(); }
 
+std::vector<Box> read_ground_truth_beside(const std::string& dir) {
+    if (dir.empty()) return {};
+    const std::string gt = ground_truth_path(dir);
+    return gt.empty() ? std::vector<Box>{} : read_ground_truth(gt);
+}
+
 Sequence read_sequence(const std::string& dir, const std::string& name) {
     require_folder(dir);
     const std::string gt = ground_truth_path(dir);

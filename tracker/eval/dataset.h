@@ -32,6 +32,10 @@ std::vector<Box> read_ground_truth(const std::string& path);
 // True when `dir` holds a ground-truth file (groundtruth_rect.txt or groundtruth.txt).
 bool is_sequence_folder(const std::string& dir);
 
+// The ground truth in `dir` (groundtruth_rect.txt, else groundtruth.txt); empty when `dir` is ""
+// or has neither. Throws as read_ground_truth for an unreadable one.
+std::vector<Box> read_ground_truth_beside(const std::string& dir);
+
 // One sequence folder: frames from DIR/img/ when that folder exists (TREK-150, OTB), else
 // from DIR itself (data/demo_clip, the fixtures' clip_a), in file-name order (list_frames);
 // boxes from DIR/groundtruth_rect.txt, else DIR/groundtruth.txt. `name` defaults to the

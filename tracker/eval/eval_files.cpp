@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "weights_format/key_value_text.h"
+
 namespace exot {
 namespace fs = std::filesystem;
 namespace {
@@ -153,12 +155,8 @@ SequenceRun read_sequence_run(const std::string& out_dir, const std::string& nam
         ++line_no;
         if (!l.empty() && l[0] == '#') {
             // key=value settings on the first header line
-            std::stringstream ss(l.substr(1));
-            for (std::string tok; ss >> tok;) {
-                const size_t eq = tok.find('=');
-                if (eq == std::string::npos) continue;
-                const std::string key = tok.substr(0, eq);
-                const double v = std::strtod(tok.c_str() + eq + 1, nullptr);
+            for (const auto& [key, value] : split_key_value_words(l.substr(1))) {
+                const double v = std::strtod(value.c_str(), nullptr);
                 if (key == "odin_epsilon")
                     r.epsilon = v;
                 else if (key == "exit_window")

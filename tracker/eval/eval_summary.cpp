@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "tracker/eval/exit_metrics.h"
+#include "tracker/io/json_writer.h"
 
 namespace exot {
 namespace {
@@ -67,33 +68,14 @@ std::string fixed(double v, const char* f = "%.3f") {
     return buf;
 }
 
-// --- a small JSON writer ----------------------------------------------------------------
+// --- the JSON summary ------------------------------------------------------------------
 
-std::string json_string(const std::string& s) {
-    std::string o = "\"";
-    for (unsigned char c : s) {
-        if (c == '"' || c == '\\')
-            o += '\\', o += static_cast<char>(c);
-        else if (c < 0x20) {
-            char buf[8];
-            std::snprintf(buf, sizeof buf, "\\u%04x", c);
-            o += buf;
-        } else
-            o += static_cast<char>(c);
-    }
-    return o + "\"";
-}
-
-std::string json_number(double v) {
-    if (!std::isfinite(v)) return "null";
-    char buf[40];
-    std::snprintf(buf, sizeof buf, "%.10g", v + 0.0);
-    return buf;
-}
+// 10 significant digits, and "0" for a negative zero.
+std::string summary_number(double v) { return json_number(v + 0.0, 10); }
 
 std::string json_curve(const std::vector<double>& c) {
     std::string o = "[";
-    for (size_t i = 0; i < c.size(); ++i) o += (i ? ", " : "") + json_number(c[i]);
+    for (size_t i = 0; i < c.size(); ++i) o += (i ? ", " : "") + summary_number(c[i]);
     return o + "]";
 }
 
@@ -106,20 +88,20 @@ std::string json_metrics(const BoxMetrics& b, const Trek150Scores& t, const Exit
     field("visible", std::to_string(b.visible));
     field("present_tracked", std::to_string(e.present));
     field("absent_tracked", std::to_string(e.absent));
-    field("auc", json_number(b.auc));
-    field("op50", json_number(b.op50));
-    field("op75", json_number(b.op75));
-    field("precision", json_number(b.precision20));
-    field("norm_precision", json_number(b.norm_precision20));
-    field("ss", json_number(t.ss));
-    field("nps", json_number(t.nps));
-    field("gsr", json_number(t.gsr));
-    field("auroc", json_number(e.auroc));
-    field("fpr", json_number(e.fpr95));
-    field("tpr_at_phi", json_number(e.tpr));
-    field("fpr_at_phi", json_number(e.fpr));
-    o += ind + "\"stark\": {\"auroc\": " + json_number(s.auroc) + ", \"fpr\": " + json_number(s.fpr95) +
-         ", \"tpr_at_decision\": " + json_number(s.tpr) + ", \"fpr_at_decision\": " + json_number(s.fpr) + "},\n";
+    field("auc", summary_number(b.auc));
+    field("op50", summary_number(b.op50));
+    field("op75", summary_number(b.op75));
+    field("precision", summary_number(b.precision20));
+    field("norm_precision", summary_number(b.norm_precision20));
+    field("ss", summary_number(t.ss));
+    field("nps", summary_number(t.nps));
+    field("gsr", summary_number(t.gsr));
+    field("auroc", summary_number(e.auroc));
+    field("fpr", summary_number(e.fpr95));
+    field("tpr_at_phi", summary_number(e.tpr));
+    field("fpr_at_phi", summary_number(e.fpr));
+    o += ind + "\"stark\": {\"auroc\": " + summary_number(s.auroc) + ", \"fpr\": " + summary_number(s.fpr95) +
+         ", \"tpr_at_decision\": " + summary_number(s.tpr) + ", \"fpr_at_decision\": " + summary_number(s.fpr) + "},\n";
     field("success_curve", json_curve(b.success));
     field("precision_curve", json_curve(b.precision));
     field("norm_precision_curve", json_curve(b.norm_precision));
@@ -132,14 +114,14 @@ std::string json_summary_body(const EvalSummary& s, const std::string& ind) {
     o += json_metrics(s.box, s.trek, s.exot, s.stark, ind + "  ");
     o += ind + "  \"sequences\": " + std::to_string(s.sequences.size()) + ",\n";
     o += ind + "  \"exit_sequences\": " + std::to_string(s.exit_sequences) + ",\n";
-    o += ind + "  \"fps\": " + json_number(s.fps()) + "\n";
+    o += ind + "  \"fps\": " + summary_number(s.fps()) + "\n";
     o += ind + "},\n" + ind + "\"sequences\": {";
     for (size_t i = 0; i < s.sequences.size(); ++i) {
         const SequenceEval& q = s.sequences[i];
         o += (i ? ",\n" : "\n") + ind + "  " + json_string(q.name) + ": {\n";
         o += json_metrics(q.box, q.trek, q.exot, q.stark, ind + "    ");
-        o += ind + "    \"exit_threshold\": " + json_number(q.exit_threshold) + ",\n";
-        o += ind + "    \"fps\": " + json_number(q.seconds > 0 ? static_cast<double>(q.tracked) / q.seconds : NAN) +
+        o += ind + "    \"exit_threshold\": " + summary_number(q.exit_threshold) + ",\n";
+        o += ind + "    \"fps\": " + summary_number(q.seconds > 0 ? static_cast<double>(q.tracked) / q.seconds : NAN) +
              "\n" + ind + "  }";
     }
     o += (s.sequences.empty() ? "}" : "\n" + ind + "}");

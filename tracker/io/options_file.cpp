@@ -9,15 +9,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "weights_format/key_value_text.h"
+
 namespace exot {
 namespace {
-
-std::string trim(const std::string& s) {
-    const char* ws = " \t\r";
-    const size_t b = s.find_first_not_of(ws);
-    if (b == std::string::npos) return "";
-    return s.substr(b, s.find_last_not_of(ws) - b + 1);
-}
 
 // The shortest %.Ng form that parses back to exactly v.
 std::string shortest(double v) {
@@ -34,15 +29,15 @@ std::string shortest(double v) {
 void read_options_file(const std::string& path, TrackerOptions& opt) {
     std::ifstream f(path);
     if (!f) throw std::runtime_error(path + ": cannot open the options file");
+    std::ostringstream text;
+    text << f.rdbuf();
+    if (f.bad()) throw std::runtime_error(path + ": read error");
     std::set<std::string> seen;
-    std::string raw;
-    for (int line_no = 1; std::getline(f, raw); ++line_no) {
-        const std::string where = path + ":" + std::to_string(line_no) + ": ";
-        const std::string line = trim(raw.substr(0, raw.find('#')));
-        if (line.empty()) continue;
-        const size_t eq = line.find('=');
-        if (eq == std::string::npos) throw std::runtime_error(where + "expected 'key = value', got '" + line + "'");
-        const std::string key = trim(line.substr(0, eq)), value = trim(line.substr(eq + 1));
+    for (const KeyValueLine& l : split_key_value_lines(text.str(), KeyValueComments::Trailing)) {
+        const std::string where = path + ":" + std::to_string(l.line_no) + ": ";
+        if (!l.has_equals) throw std::runtime_error(where + "expected 'key = value', got '" + l.text + "'");
+        const std::string& key = l.key;
+        const std::string& value = l.value;
         if (key != "odin_epsilon" && key != "exit_threshold" && key != "exit_window")
             throw std::runtime_error(where + "unknown key '" + key +
                                      "' (known: odin_epsilon, exit_threshold, exit_window)");
@@ -66,7 +61,6 @@ void read_options_file(const std::string& path, TrackerOptions& opt) {
             opt.exit_threshold = v;
         }
     }
-    if (f.bad()) throw std::runtime_error(path + ": read error");
 }
 
 void write_options_file(const std::string& path, const TrackerOptions& opt, const std::string& comment) {

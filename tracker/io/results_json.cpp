@@ -1,6 +1,7 @@
 #include "tracker/io/results_json.h"
 
-#include <cmath>
+#include "tracker/io/json_writer.h"
+
 #include <cstdio>
 
 namespace exot {
@@ -12,33 +13,10 @@ void number(std::string& out, const char* key, double v, bool is_float) {
     out += '"';
     out += key;
     out += "\":";
-    if (!std::isfinite(v)) {
-        out += "null";
-        return;
-    }
-    char buf[40];
-    std::snprintf(buf, sizeof buf, is_float ? "%.9g" : "%.17g", v);
-    out += buf;
+    out += json_number(v, is_float ? 9 : 17);
 }
 
 }  // namespace
-
-std::string json_string(const std::string& s) {
-    std::string out = "\"";
-    for (unsigned char c : s) {
-        if (c == '"' || c == '\\') {
-            out += '\\';
-            out += static_cast<char>(c);
-        } else if (c < 0x20) {
-            char buf[8];
-            std::snprintf(buf, sizeof buf, "\\u%04x", c);
-            out += buf;
-        } else {
-            out += static_cast<char>(c);
-        }
-    }
-    return out + "\"";
-}
 
 std::string format_json_line(const FrameResult& r, int frame_width, int frame_height, const std::string& name) {
     double dx = 0, dy = 0;

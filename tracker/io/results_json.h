@@ -13,7 +13,4 @@ namespace exot {
 // offset is the box centre minus the frame centre in pixels; non-finite numbers are null.
 std::string format_json_line(const FrameResult& r, int frame_width, int frame_height, const std::string& name);
 
-// `s` as a JSON string literal, quotes included.
-std::string json_string(const std::string& s);
-
 }  // namespace exot

@@ -1,0 +1,66 @@
+// The measurements of `exot bench`: the real tracker on real frames, after warm-up, timed per
+// frame and per node of the search graph, in three runs on the same frames -- the exit-aware
+// frame, the frame without the ODIN step, and the exit-aware frame again with every GEMM and
+// convolution through OpenBLAS (bench/openblas_baseline.h) -- plus this machine's FMA peak,
+// so every figure can be stated as a fraction of it and as a ratio to the baseline.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/graph.h"
+#include "tracker/core/exot_tracker.h"
+
+namespace exot {
+
+struct Percentiles {
+    double p50 = 0, p90 = 0, p99 = 0;
+};
+// Nearest-rank percentiles; all 0 for no values.
+Percentiles percentiles(std::vector<double> v);
+
+// One tracker run over the frames, timed after 3 warm-up frames.
+struct FrameTimings {
+    std::vector<double> frame_ms;     // per timed frame, without its template update
+    std::vector<double> ood_ms;       // the OOD head's forward
+    std::vector<double> odin_ms;      // the ODIN step (input gradient, perturbation, re-run)
+    std::vector<double> template_ms;  // template updates (only when timed)
+    std::vector<NodeStats> nodes;     // the search graph's nodes over the timed frames
+    double search_macs = 0;           // of the search graph, per frame
+};
+
+// Tracks `count` frames from frames[1..] (cycled), initialised on frames[0] at `init`; with
+// `time_template` also times the template update on its own, max(5, count / 4) times.
+FrameTimings time_frames(const std::shared_ptr<const ExotWeights>& weights, const std::vector<Image>& frames,
+                         const Box& init, int count, bool odin, bool time_template);
+
+// GFLOP/s of the register-only loops (bench/fma_peak.h) on `threads` threads, and the one the
+// figures are taken against: the active ISA's FMA peak, or vdpbf16ps's with bf16.
+struct PeakGflops {
+    double avx512 = 0, avx2 = 0, bf16 = 0, used = 0;
+};
+PeakGflops measure_peak_gflops(int threads, Precision precision);
+
+struct FrameBenchSettings {
+    std::string weights_path;
+    Precision precision = Precision::Fp32;
+    int threads = 1;
+    int count = 40;         // timed frames per run
+    bool baseline = true;   // run the OpenBLAS baseline when this build has it
+};
+
+struct FrameBench {
+    FrameTimings exit_aware, no_odin, baseline;
+    std::vector<double> no_exit_ms;  // frames without the ODIN step minus their OOD head forward
+    bool have_baseline = false;      // the baseline ran and its nodes match ours one to one
+    std::string baseline_note;       // what the baseline was, or why it did not run
+    double ood_macs = 0;             // the OOD head's forward
+    double template_macs = 0;        // the template graph
+    double exit_macs = 0;            // the exit-aware frame: search graph, head, ODIN step
+};
+
+// The three runs. The baseline is fp32 sgemm: it runs on fp32 weights whatever the precision.
+FrameBench run_frame_bench(const FrameBenchSettings& settings, const std::vector<Image>& frames, const Box& init);
+
+}  // namespace exot
