@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <csignal>
 #include <cstdio>
-#include <filesystem>
 #include <memory>
 #include <vector>
 
@@ -73,27 +72,10 @@ int cmd_track(int argc, char** argv) {
     // With --jsonl stdout carries nothing but the JSON lines.
     std::FILE* human = jsonl ? stderr : stdout;
 
-    // A benchmark sequence folder (TREK-150 layout: DIR/img/ and DIR/groundtruth_rect.txt) is
-    // tracked from its frames in img/, starting from the first ground-truth box.
-    std::string frames_arg = a.str("frames"), sequence_dir;
-    if (camera < 0 && std::filesystem::is_directory(frames_arg + "/img") && is_sequence_folder(frames_arg)) {
-        sequence_dir = frames_arg;
-        frames_arg += "/img";
-    }
-    std::unique_ptr<FrameSource> source = make_frame_source(frames_arg, camera);
-    Box init;
-    if (a.has("init")) {
-        init = parse_box(a.str("init"), "--init");
-    } else if (!sequence_dir.empty()) {
-        const Sequence seq = read_sequence(sequence_dir);
-        if (seq.size() == 0 || !seq.present(0))
-            throw UsageError(sequence_dir + ": the first frame has no ground-truth box; give --init x,y,w,h");
-        init = seq.ground_truth[0];
-    } else if (!source->folder().empty()) {
-        init = read_init_file(source->folder());
-    } else {
-        throw UsageError("--init x,y,w,h is required for a video or a camera");
-    }
+    const std::string sequence_dir = camera < 0 ? sequence_folder_of(a.str("frames")) : "";
+    std::unique_ptr<FrameSource> source =
+        make_frame_source(sequence_dir.empty() ? a.str("frames") : sequence_dir + "/img", camera);
+    const Box init = initial_box(a, sequence_dir, source->folder());
     std::fprintf(human, "source: %s\n", source->describe().c_str());
     std::fflush(human);
 

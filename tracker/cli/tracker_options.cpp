@@ -1,9 +1,11 @@
 #include "tracker/cli/tracker_options.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 
 #include "engine/thread_pool.h"
+#include "tracker/eval/dataset.h"
 #include "tracker/io/options_file.h"
 
 namespace exot {
@@ -39,5 +41,20 @@ Box read_init_file(const std::string& dir) {
     return parse_box(line, dir + "/init.txt");
 }
 
+std::string sequence_folder_of(const std::string& frames) {
+    return std::filesystem::is_directory(frames + "/img") && is_sequence_folder(frames) ? frames : "";
+}
+
+Box initial_box(const CliArgs& a, const std::string& sequence_dir, const std::string& frames_folder) {
+    if (a.has("init")) return parse_box(a.str("init"), "--init");
+    if (!sequence_dir.empty()) {
+        const Sequence seq = read_sequence(sequence_dir);
+        if (seq.size() == 0 || !seq.present(0))
+            throw UsageError(sequence_dir + ": the first frame has no ground-truth box; give --init x,y,w,h");
+        return seq.ground_truth[0];
+    }
+    if (!frames_folder.empty()) return read_init_file(frames_folder);
+    throw UsageError("--init x,y,w,h is required for a video or a camera");
+}
 
 }  // namespace exot

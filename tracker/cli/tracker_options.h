@@ -19,4 +19,11 @@ Box parse_box(const std::string& s, const std::string& what);
 // DIR/init.txt (one "x,y,w,h" line), else a UsageError asking for --init.
 Box read_init_file(const std::string& dir);
 
+// `frames` when it is a benchmark sequence folder (TREK-150 layout: DIR/img/ and
+// DIR/groundtruth_rect.txt), tracked from its frames in img/; "" otherwise.
+std::string sequence_folder_of(const std::string& frames);
+// The box to start from: --init, else the first ground-truth box of `sequence_dir`, else
+// `frames_folder`/init.txt; a UsageError when there is none (a video or a camera).
+Box initial_box(const CliArgs& a, const std::string& sequence_dir, const std::string& frames_folder);
+
 }  // namespace exot
