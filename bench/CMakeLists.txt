@@ -1,5 +1,5 @@
-# bench: latency per frame and per node, the FMA peak loops, and the OpenBLAS baseline path --
-# the only code of the engine that links OpenBLAS.
+# bench: latency per frame and per node, Trackers side by side (through the API), the FMA peak
+# loops, and the OpenBLAS baseline path -- the only code of the engine that links OpenBLAS.
 if(EXOT_STATIC)
   find_library(OPENBLAS_LIB NAMES libopenblas.a REQUIRED)
 else()
@@ -9,7 +9,7 @@ find_path(OPENBLAS_INCLUDE cblas.h PATHS /usr/include/x86_64-linux-gnu/openblas-
 exot_layer(exot_bench)
 target_include_directories(exot_bench PRIVATE ${OPENBLAS_INCLUDE})
 target_compile_definitions(exot_bench PRIVATE EXOT_HAVE_OPENBLAS=1)
-target_link_libraries(exot_bench PUBLIC exot_io PRIVATE ${OPENBLAS_LIB})
+target_link_libraries(exot_bench PUBLIC exot_io PRIVATE exot_api ${OPENBLAS_LIB})
 if(EXOT_STATIC)
   # libopenblas.a needs libgfortran's static archive and the math library.
   target_link_libraries(exot_bench PRIVATE gfortran quadmath m)

@@ -57,6 +57,7 @@ void ThreadPool::run_tasks(int worker) {
 }
 
 void ThreadPool::worker_loop(int index) {
+    const PoolScope own(*this);  // kernels inside this pool's tasks run on this pool
     uint64_t seen = 0;
     for (;;) {
         // Spin a little: the next node's job usually follows within microseconds.
@@ -123,15 +124,36 @@ void ThreadPool::parallel_for(int64_t n, const std::function<void(int64_t, int)>
 }
 
 namespace {
+thread_local ThreadPool* t_current = nullptr;  // installed by PoolScope
+
+// The process pool: owned under the mutex, published through the atomic for the lock-free
+// lookup in current_pool().
 std::mutex g_pool_mu;
-std::unique_ptr<ThreadPool> g_pool;
+std::shared_ptr<ThreadPool> g_pool;
+std::atomic<ThreadPool*> g_pool_ptr{nullptr};
 int g_threads = 1;
+
+std::shared_ptr<ThreadPool> process_pool_locked() {
+    if (!g_pool) {
+        g_pool = std::make_shared<ThreadPool>(g_threads);
+        g_pool_ptr.store(g_pool.get(), std::memory_order_release);
+    }
+    return g_pool;
+}
 }  // namespace
 
-ThreadPool& global_pool() {
+PoolScope::PoolScope(ThreadPool& pool) : previous_(t_current) { t_current = &pool; }
+PoolScope::~PoolScope() { t_current = previous_; }
+
+ThreadPool& current_pool() {
+    if (ThreadPool* p = t_current) return *p;
+    if (ThreadPool* p = g_pool_ptr.load(std::memory_order_acquire)) return *p;
+    return *process_pool();  // first use: create it (the process keeps it alive)
+}
+
+std::shared_ptr<ThreadPool> process_pool() {
     std::lock_guard<std::mutex> lk(g_pool_mu);
-    if (!g_pool) g_pool = std::make_unique<ThreadPool>(g_threads);
-    return *g_pool;
+    return process_pool_locked();
 }
 
 void set_num_threads(int threads) {
@@ -139,7 +161,8 @@ void set_num_threads(int threads) {
     threads = std::max(1, threads);
     if (g_pool && g_threads == threads) return;
     g_threads = threads;
-    g_pool = std::make_unique<ThreadPool>(threads);
+    g_pool = std::make_shared<ThreadPool>(threads);
+    g_pool_ptr.store(g_pool.get(), std::memory_order_release);
 }
 
 int num_threads() {
@@ -154,7 +177,7 @@ int hardware_threads() {
 
 void parallel_range(int64_t n, int64_t min_chunk, const std::function<void(int64_t, int64_t)>& fn) {
     if (n <= 0) return;
-    ThreadPool& pool = global_pool();
+    ThreadPool& pool = current_pool();
     const int64_t parts = std::min<int64_t>(pool.size(), std::max<int64_t>(1, n / std::max<int64_t>(1, min_chunk)));
     if (parts <= 1) {
         fn(0, n);

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <exception>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -64,15 +65,38 @@ private:
     bool stop_ = false;
 };
 
-// The process-wide pool the kernels use; resized by set_num_threads (default: 1 thread
-// until the program chooses, so library users opt in to threading). set_num_threads
-// replaces the pool: call it only while no thread is computing.
-ThreadPool& global_pool();
+// Which pool a computation runs on. Kernels ask current_pool(): the pool a PoolScope installed
+// on the calling thread (a Tracker's own pool for the duration of its frame), else the process
+// pool. A pool's workers see their own pool as current while they run its tasks, so a nested
+// parallel_for from a task runs serially on that worker, as it does on any busy pool. The
+// lookup is a thread_local read plus, without a scope, one atomic load: no lock per kernel.
+ThreadPool& current_pool();
+
+// Makes `pool` the current pool of this thread until destroyed (restoring the previous one).
+// Scopes nest; the pool must outlive the scope.
+class PoolScope {
+public:
+    explicit PoolScope(ThreadPool& pool);
+    ~PoolScope();
+    PoolScope(const PoolScope&) = delete;
+    PoolScope& operator=(const PoolScope&) = delete;
+
+private:
+    ThreadPool* previous_;
+};
+
+// The process pool: what current_pool() gives outside any PoolScope; sized by set_num_threads
+// (default: 1 thread until the program chooses, so library users opt in to threading).
+// set_num_threads replaces it: a computation outside any scope must not be running then. Holders
+// of process_pool()'s handle keep the pool they got alive across a replacement, so a caller that
+// runs under PoolScope(*process_pool()) is safe from it.
+std::shared_ptr<ThreadPool> process_pool();
 void set_num_threads(int threads);
 int num_threads();
 int hardware_threads();
 
-// Splits [0, n) into about `parts` contiguous chunks and runs fn(begin, end) on the pool.
+// Splits [0, n) into at most current_pool().size() contiguous chunks of at least min_chunk
+// (or one chunk) and runs fn(begin, end) on the current pool.
 void parallel_range(int64_t n, int64_t min_chunk, const std::function<void(int64_t, int64_t)>& fn);
 
 }  // namespace exot

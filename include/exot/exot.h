@@ -60,6 +60,10 @@ struct Options {
     int exit_window = -1;  // frames in the moving average; < 1: the file's value
     double exit_threshold = std::numeric_limits<double>::quiet_NaN();  // NaN: the file's value
     bool odin = true;  // false: skip the perturbation (faster; score_perturbed = score)
+    // Threads of this Tracker's network: n in 1..256 gives the Tracker a pool of its own (the
+    // calling thread plus n - 1 workers; 1 = everything on the calling thread); 0 = the process
+    // pool of set_num_threads. Negative or above 256: std::invalid_argument.
+    int threads = 0;
 };
 
 // The arithmetic of the network. FP32 (the default) reproduces the reference's rounding; BF16
@@ -96,8 +100,19 @@ private:
 };
 
 // Follows one target. Each Tracker keeps its own state and buffers (about the network's
-// activations); calls on one Tracker must not overlap, calls on different Trackers may come
-// from different threads (their frames then take turns on the shared thread pool).
+// activations); the packed weights stay in the shared Model.
+//
+// Threading. Calls on one Tracker must not overlap; calls on different Trackers may come from
+// any threads at the same time, with no lock between them:
+//   - Trackers with their own pools (Options.threads > 0) run side by side, each on its own
+//     threads; for them to run at full speed the pools together should not ask for more threads
+//     than the machine has cores (more still computes correctly, the threads then share cores).
+//   - Trackers on the process pool (Options.threads = 0) share its workers: at any moment one
+//     network operation of one of them has the workers, and concurrent operations of the others
+//     run on their own calling threads meanwhile.
+// The outputs do not depend on any of this: the network's work is split over output elements,
+// never inside a sum, so a Tracker gives the same bits with 1 or n threads, on its own pool or
+// the process pool, alone or next to other Trackers (same Model, same frames).
 class Tracker {
 public:
     explicit Tracker(std::shared_ptr<const Model> model, const Options& options = Options());
@@ -123,7 +138,9 @@ private:
     std::unique_ptr<Impl> impl_;
 };
 
-// Threads the network uses (shared by all Trackers of the process); default 1.
+// Threads of the process pool, which every Tracker with Options.threads = 0 shares; 1..256,
+// default 1. May be called while such Trackers are running: a frame in progress finishes on the
+// pool it started on, later calls use the new one.
 void set_num_threads(int threads);
 int num_threads();
 

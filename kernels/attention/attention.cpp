@@ -187,7 +187,7 @@ void attention(int64_t L, int64_t S, int heads, int head_dim, const float* q, in
             break;
         default: break;
     }
-    ThreadPool& pool = global_pool();
+    ThreadPool& pool = current_pool();
 
     if (L < kRowPathMaxL) {
         pool.parallel_for(int64_t(heads) * L, [&](int64_t t, int) {

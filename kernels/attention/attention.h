@@ -15,7 +15,7 @@ namespace exot {
 // A query whose keys are all masked (or S == 0) gets a zero row; PyTorch would give NaN.
 // The mask may be null (no padding). out may be q itself (same rows and ld) but must not
 // overlap k or v. Fused: scores exist only for one (head, query tile) at a time in per-thread
-// scratch; work is spread over global_pool() by (head, query tile).
+// scratch; work is spread over current_pool() by (head, query tile).
 void attention(int64_t L, int64_t S, int heads, int head_dim, const float* q, int64_t ldq, const float* k,
                int64_t ldk, const float* v, int64_t ldv, const uint8_t* key_padding_mask_or_null, float scale,
                float* out, int64_t ldo);

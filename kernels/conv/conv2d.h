@@ -87,7 +87,7 @@ size_t conv2d_scratch_floats(const Conv2dLayer& c, int H, int W);
 bool conv2d_residual_may_be_output(const Conv2dLayer& c, int H, int W);
 
 // in [H, W, cin] -> out [Ho, Wo, cout], zero padding; residual [Ho*Wo, cout] or null is added
-// before the relu. Runs on global_pool() (parallel im2col, then the threaded GEMM).
+// before the relu. Runs on current_pool() (parallel im2col, then the threaded GEMM).
 void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out, const float* residual,
                  bool relu, float* scratch);
 

@@ -22,7 +22,7 @@ struct Im2colGeometry {
 
 // cols[(oy*Wo + ox) * cols() + (ky*kw + kx)*cin + ci] = in[iy, ix, ci] or 0 outside; with a
 // channel block cb: column ((ci/cb * kh + ky)*kw + kx)*cb + ci%cb instead.
-// Parallel over output rows on global_pool().
+// Parallel over output rows on current_pool().
 void im2col_nhwc(const Im2colGeometry& g, const float* in, float* cols);
 
 // Rows [p0, p0 + count) of the same matrix (output pixels in raster order) into dst with row
@@ -40,7 +40,7 @@ void gather_strided_pixels(const Im2colGeometry& g, const float* in, float* dst)
 void gather_strided_rows(const Im2colGeometry& g, const float* in, int64_t p0, int64_t count, float* dst, int64_t ld);
 
 // The input with its zero border, [H + 2*pad, W + 2*pad, cin] (the direct convolution reads
-// its kernel windows from it without bounds checks). Parallel over rows on global_pool().
+// its kernel windows from it without bounds checks). Parallel over rows on current_pool().
 void pad_nhwc(const Im2colGeometry& g, const float* in, float* padded);
 // The same in bf16, rounded as bf16_convert_rows rounds the staged rows of the bf16 GEMM.
 void pad_nhwc_bf16(const Im2colGeometry& g, const float* in, uint16_t* padded);

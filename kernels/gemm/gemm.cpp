@@ -394,7 +394,7 @@ void run_problem(const Problem& p, bool allow_threads) {
     ThreadPool* pool = nullptr;
     int threads = 1;
     if (allow_threads && macs >= 262144.0) {
-        pool = &global_pool();
+        pool = &current_pool();
         threads = pool->size();
     }
     const Grid g = make_grid(p.M, p.B.N, kern.mr, p.B.width, threads, p.fill != nullptr || p.conv, p.conv);

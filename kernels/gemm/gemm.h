@@ -2,7 +2,7 @@
 // activations multiplied against them with a fused epilogue (bias, residual, relu).
 //
 // Loop structure (BLIS style): the output is cut into (M-block x N-block) tasks handed to the
-// global pool; inside a task K is cut into blocks of about 256 so one B panel slice (kc x 32)
+// current pool; inside a task K is cut into blocks of about 256 so one B panel slice (kc x 32)
 // stays in L1 while the register tiles of A stream past it from L2. The register tile is 14x32
 // on AVX-512, 6x16 on AVX2 and 4x16 in the portable kernel. A is read in place (broadcasts
 // from its rows), except for row strides that alias in L1, which are copied per block.
@@ -94,7 +94,7 @@ PackedMatrix pack_weights(const float* w, int64_t N, int64_t K, int64_t ldw);
 PackedMatrix pack_weights_kn(const float* b, int64_t K, int64_t N, int64_t ldb);
 
 // C[M,N] (row stride ldc) = A[M,K] (row stride lda) * B, then the epilogue.
-// Threads over global_pool(): the output is split into tiles (over N when M is small).
+// Threads over current_pool(): the output is split into tiles (over N when M is small).
 void gemm_packed(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,
                  const GemmEpilogue& ep = {});
 
@@ -149,7 +149,7 @@ void gemm(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const fl
           bool trans_b, float* C, int64_t ldc, float alpha = 1.f, float beta = 0.f);
 
 // The same two operations on the calling thread only, for callers that already run inside a
-// global_pool() task (the pool is not reentrant).
+// current_pool() task (the pool is not reentrant).
 void gemm_packed_serial(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C,
                         int64_t ldc, const GemmEpilogue& ep = {});
 void gemm_serial(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const float* B,

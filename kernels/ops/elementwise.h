@@ -1,5 +1,5 @@
 // Elementwise kernels over contiguous float arrays. Each picks the AVX-512, AVX2 or portable
-// body at run time (exot::active_isa()) and splits long arrays over global_pool().
+// body at run time (exot::active_isa()) and splits long arrays over current_pool().
 #pragma once
 
 #include <cstdint>

@@ -9,7 +9,7 @@ namespace exot {
 int max_pool2d_output_size(int in, int k, int stride, int pad);
 
 // torch.nn.MaxPool2d(k, stride, pad) on in[H, W, C]: padding counts as -inf, the output is
-// [OH, OW, C] with OH/OW from max_pool2d_output_size. Output rows spread over global_pool().
+// [OH, OW, C] with OH/OW from max_pool2d_output_size. Output rows spread over current_pool().
 void max_pool2d_nhwc(const float* in, int H, int W, int C, int k, int stride, int pad, float* out);
 void max_pool2d_nhwc_reference(const float* in, int H, int W, int C, int k, int stride, int pad, float* out);
 

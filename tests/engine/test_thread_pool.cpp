@@ -1,10 +1,12 @@
 // The thread pool under concurrent, nested and failing callers: every task runs exactly
 // once, a call made while another owns the workers runs serially on its own thread, and a
-// task's exception reaches the caller with the pool still usable.
+// task's exception reaches the caller with the pool still usable; and which pool is current
+// (a PoolScope's, a worker's own, else the process pool).
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
 #include <atomic>
+#include <chrono>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -76,7 +78,7 @@ TEST_CASE("a task's exception reaches the caller and the pool keeps working") {
     }
 }
 
-TEST_CASE("parallel_range on the global pool from two threads") {
+TEST_CASE("parallel_range on the process pool from two threads") {
     set_num_threads(2);
     std::atomic<int> failures{0};
     auto caller = [&] {
@@ -114,4 +116,64 @@ TEST_CASE("the caller takes tasks from the front and the workers from the back")
         INFO("round " << round << ": caller ran tasks [0, " << split << ")");
         for (int64_t t = split; t < n; ++t) CHECK(who[size_t(t)] == 1);
     }
+}
+
+TEST_CASE("current_pool: the process pool outside any scope, a PoolScope's pool inside it") {
+    set_num_threads(2);
+    ThreadPool& process = current_pool();
+    CHECK(&process == process_pool().get());
+    CHECK(process.size() == 2);
+    ThreadPool own(3), inner(1);
+    {
+        const PoolScope scope(own);
+        CHECK(&current_pool() == &own);
+        {
+            const PoolScope nested(inner);
+            CHECK(&current_pool() == &inner);
+        }
+        CHECK(&current_pool() == &own);
+        // Another thread has its own current pool.
+        ThreadPool* seen = nullptr;
+        std::thread([&] { seen = &current_pool(); }).join();
+        CHECK(seen == &process);
+    }
+    CHECK(&current_pool() == &process);
+    set_num_threads(1);
+}
+
+TEST_CASE("a pool's workers see that pool as current, and nest serially on it") {
+    set_num_threads(1);
+    ThreadPool own(2);
+    const PoolScope scope(own);
+    std::atomic<int> wrong_pool{0}, nested_off_thread{0}, worker_tasks{0};
+    own.parallel_for(16, [&](int64_t task, int w) {
+        if (w != 0) ++worker_tasks;
+        // The caller's first task holds the job open until the worker has taken one (or 10 s),
+        // so the worker's side is really exercised.
+        const auto t0 = std::chrono::steady_clock::now();
+        while (task == 0 && worker_tasks == 0 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(10))
+            std::this_thread::yield();
+        if (&current_pool() != &own) ++wrong_pool;
+        const std::thread::id me = std::this_thread::get_id();
+        // The pool is busy with this job: the nested call runs on this thread, as worker 0.
+        current_pool().parallel_for(3, [&](int64_t, int nw) {
+            if (std::this_thread::get_id() != me || nw != 0) ++nested_off_thread;
+        });
+    });
+    CHECK(worker_tasks > 0);
+    CHECK(wrong_pool == 0);
+    CHECK(nested_off_thread == 0);
+}
+
+TEST_CASE("parallel_range runs on the current pool") {
+    set_num_threads(1);  // the process pool would run the range in one chunk, not as a job
+    ThreadPool own(2);
+    const PoolScope scope(own);
+    std::atomic<int> chunks{0}, outside_job{0};
+    parallel_range(64, 1, [&](int64_t, int64_t) {
+        ++chunks;
+        if (!own.busy()) ++outside_job;
+    });
+    CHECK(chunks == 2);
+    CHECK(outside_job == 0);
 }

@@ -4,7 +4,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <mutex>
 #include <stdexcept>
 
 #include "engine/thread_pool.h"
@@ -21,12 +20,7 @@ namespace api {
 
 namespace {
 
-// The kernels run on one process-wide pool that takes one job at a time, so frames of
-// different Trackers called from different threads take turns.
-std::mutex& network_mutex() {
-    static std::mutex m;
-    return m;
-}
+constexpr int kMaxThreads = 256;  // per pool: set_num_threads and Options.threads
 
 exot::PixelFormat internal_format(PixelFormat f) {
     switch (f) {
@@ -97,23 +91,43 @@ std::string Model::describe() const {
 }
 
 struct Tracker::Impl {
-    std::shared_ptr<const Model> model;  // keeps the weights alive
-    ExotTracker tracker;
-    Impl(std::shared_ptr<const Model> m, std::shared_ptr<const ExotWeights> w, const TrackerOptions& o)
-        : model(std::move(m)), tracker(std::move(w), o) {}
+    std::shared_ptr<const Model> model;    // keeps the packed weights alive; shared, never copied
+    std::unique_ptr<ThreadPool> own_pool;  // Options.threads > 0; null: the process pool
+    ExotTracker tracker;                   // this Tracker's state, graph buffers and arena
+    Impl(std::shared_ptr<const Model> m, std::shared_ptr<const ExotWeights> w, const TrackerOptions& o, int threads)
+        : model(std::move(m)),
+          own_pool(threads > 0 ? std::make_unique<ThreadPool>(threads) : nullptr),
+          tracker(on_own_pool([&] { return ExotTracker(std::move(w), o); })) {}
+
+    // Runs fn with this Tracker's pool as the kernels' current pool. The process pool is held
+    // for the call, so a set_num_threads meanwhile replaces it only for later calls.
+    template <class Fn>
+    auto on_own_pool(Fn&& fn) -> decltype(fn()) {
+        if (own_pool) {
+            const PoolScope scope(*own_pool);
+            return fn();
+        }
+        const std::shared_ptr<ThreadPool> shared = process_pool();
+        const PoolScope scope(*shared);
+        return fn();
+    }
 };
 
 Tracker::Tracker(std::shared_ptr<const Model> model, const Options& options) {
     if (!model) throw std::invalid_argument("exot::api::Tracker: null model");
     if (!std::isfinite(options.epsilon))
         throw std::invalid_argument("exot::api::Tracker: epsilon is not a finite number");
+    if (options.threads < 0 || options.threads > kMaxThreads)
+        throw std::invalid_argument("exot::api::Tracker: Options.threads must be in 0.." + std::to_string(kMaxThreads) +
+                                    " (0 = the process setting of set_num_threads; got " +
+                                    std::to_string(options.threads) + ")");
     TrackerOptions o;
     o.epsilon = options.epsilon;
     o.exit_window = options.exit_window;
     o.exit_threshold = options.exit_threshold;
     o.odin = options.odin;
     std::shared_ptr<const ExotWeights> weights = model->impl_->weights;
-    impl_ = std::make_unique<Impl>(std::move(model), std::move(weights), o);
+    impl_ = std::make_unique<Impl>(std::move(model), std::move(weights), o, options.threads);
 }
 
 Tracker::~Tracker() = default;
@@ -123,9 +137,8 @@ Tracker& Tracker::operator=(Tracker&&) noexcept = default;
 void Tracker::init(const FrameView& frame, const Box& box) {
     if (!impl_) throw std::runtime_error("exot::api::Tracker::init: the tracker was moved from");
     const exot::Image im = to_image(frame, "exot::api::Tracker::init");
-    std::lock_guard<std::mutex> lock(network_mutex());
     try {
-        impl_->tracker.initialize(im, to_box(box));
+        impl_->on_own_pool([&] { impl_->tracker.initialize(im, to_box(box)); });
     } catch (const std::invalid_argument& e) {
         throw std::invalid_argument(std::string("exot::api::Tracker::init: ") + e.what());
     }
@@ -136,11 +149,7 @@ TrackOutput Tracker::track(const FrameView& frame) {
     if (!impl_->tracker.initialized()) throw std::runtime_error("exot::api::Tracker::track: call init() first");
     const auto t0 = std::chrono::steady_clock::now();
     const exot::Image im = to_image(frame, "exot::api::Tracker::track");
-    FrameResult r;
-    {
-        std::lock_guard<std::mutex> lock(network_mutex());
-        r = impl_->tracker.track(im);
-    }
+    const FrameResult r = impl_->on_own_pool([&] { return impl_->tracker.track(im); });
     TrackOutput out;
     out.frame = r.frame;
     out.box = Box{r.box.x, r.box.y, r.box.w, r.box.h};
@@ -161,11 +170,10 @@ int Tracker::exit_window() const { return impl_ ? impl_->tracker.exit_decision()
 double Tracker::exit_threshold() const { return impl_ ? impl_->tracker.exit_decision().threshold() : 0; }
 
 void set_num_threads(int threads) {
-    if (threads < 1 || threads > 256)
-        throw std::invalid_argument("exot::api::set_num_threads: threads must be in 1..256 (got " +
-                                    std::to_string(threads) + ")");
-    std::lock_guard<std::mutex> lock(network_mutex());
-    exot::set_num_threads(threads);
+    if (threads < 1 || threads > kMaxThreads)
+        throw std::invalid_argument("exot::api::set_num_threads: threads must be in 1.." + std::to_string(kMaxThreads) +
+                                    " (got " + std::to_string(threads) + ")");
+    exot::set_num_threads(threads);  // frames running meanwhile keep the pool they started on
 }
 
 int num_threads() { return exot::num_threads(); }

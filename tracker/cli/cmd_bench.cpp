@@ -20,6 +20,7 @@
 #include "bench/openblas_baseline.h"
 #include "engine/thread_pool.h"
 #include "bench/fma_peak.h"
+#include "bench/parallel_trackers.h"
 #include "tracker/cli/commands.h"
 #include "tracker/cli/args.h"
 #include "tracker/cli/tracker_options.h"
@@ -32,9 +33,10 @@ namespace {
 
 const char* kBenchUsage =
     "usage: exot bench --weights W.exot [--frames DIR] [--threads N] [--frames-count N] [--json FILE]\n"
-    "                  [--isa avx512|avx2|scalar] [--precision fp32|bf16] [--no-baseline] [--nodes]\n"
+    "                  [--isa avx512|avx2|scalar] [--precision fp32|bf16] [--no-baseline] [--nodes] [--trackers T]\n"
     "DIR defaults to data/demo_clip (the bundled clip); frames are cycled if N exceeds them.\n"
-    "--no-baseline skips the OpenBLAS baseline run; --nodes prints every conv and GEMM node.";
+    "--no-baseline skips the OpenBLAS baseline run; --nodes prints every conv and GEMM node.\n"
+    "--trackers T also measures T trackers side by side (1 thread each, one model) against one alone.";
 
 struct Percentiles {
     double p50 = 0, p90 = 0, p99 = 0;
@@ -90,7 +92,7 @@ double mean_ms(const NodeStats& s) { return s.runs ? s.total_ms / double(s.runs)
 }  // namespace
 
 int cmd_bench(int argc, char** argv) {
-    CliArgs a(argc, argv, {"weights", "frames", "threads", "frames-count", "json", "isa", "precision"},
+    CliArgs a(argc, argv, {"weights", "frames", "threads", "frames-count", "json", "isa", "precision", "trackers"},
               {"help", "no-baseline", "nodes"});
     if (a.flag("help")) {
         std::puts(kBenchUsage);
@@ -266,6 +268,11 @@ int cmd_bench(int argc, char** argv) {
                 print_row(nodes[i].name, mean_ms(nodes[i]), nodes[i].macs, peak, have_base ? mean_ms(base_nodes[i]) : -1);
     }
 
+    const ParallelTrackersFigures side =
+        a.has("trackers") ? measure_parallel_trackers(weights_path, prec, frames, init, a.integer("trackers", 2, 2, 64), count)
+                          : ParallelTrackersFigures{};
+    if (side.trackers) std::printf("\n%s\n", describe(side).c_str());
+
     if (a.has("json")) {
         std::ofstream j(a.str("json"));
         if (!j) throw std::runtime_error(a.str("json") + ": cannot write");
@@ -277,6 +284,7 @@ int cmd_bench(int argc, char** argv) {
           << ",\n  \"frame_gmac\": " << exit_macs / 1e9 << ",\n  \"frame_gflops\": " << frame_gflops
           << ",\n  \"threads\": " << threads << ",\n  \"precision\": \"" << precision << "\",\n  \"isa\": \""
           << isa_name(active_isa()) << "\",\n  \"frames\": " << count;
+        j << ",\n  \"parallel_trackers\": " << to_json(side);
         j << ",\n  \"baseline\": \"" << baseline_note << "\",\n  \"baseline_frame_ms_p50\": ";
         if (have_base) j << pb.p50;
         else j << "null";
