@@ -1,4 +1,5 @@
-// A small fork-join thread pool of our own (no OpenMP runtime, so static links stay simple).
+// A small fork-join thread pool of our own (no OpenMP runtime, so static links stay simple), and
+// which pool a computation runs on (current_pool, PoolScope, the process pool).
 //
 // parallel_for(n, fn) runs fn(task, worker) for task in [0, n) on the calling thread plus
 // the pool's workers; tasks are handed out from one atomic range, the caller taking them from

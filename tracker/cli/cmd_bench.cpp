@@ -102,6 +102,7 @@ int cmd_bench(int argc, char** argv) {
     const std::string dir = a.str("frames", "data/demo_clip");
     const int threads = a.integer("threads", default_threads(), 1, 256);
     const int count = a.integer("frames-count", 40, 1, 1000000);
+    const int side_by_side = a.has("trackers") ? a.integer("trackers", 2, 2, 64) : 0;
     const std::string precision = a.str("precision", "fp32");
     Precision prec;
     if (!parse_precision(precision, &prec)) throw UsageError("--precision must be fp32 or bf16");
@@ -268,9 +269,9 @@ int cmd_bench(int argc, char** argv) {
                 print_row(nodes[i].name, mean_ms(nodes[i]), nodes[i].macs, peak, have_base ? mean_ms(base_nodes[i]) : -1);
     }
 
-    const ParallelTrackersFigures side =
-        a.has("trackers") ? measure_parallel_trackers(weights_path, prec, frames, init, a.integer("trackers", 2, 2, 64), count)
-                          : ParallelTrackersFigures{};
+    const ParallelTrackersFigures side = side_by_side ? measure_parallel_trackers(weights_path, prec, frames, init,
+                                                                                  side_by_side, count)
+                                                      : ParallelTrackersFigures{};
     if (side.trackers) std::printf("\n%s\n", describe(side).c_str());
 
     if (a.has("json")) {
