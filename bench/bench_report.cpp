@@ -166,7 +166,8 @@ std::string format_bench_report(const FrameBench& b, double peak, bool per_node)
     return o;
 }
 
-std::string bench_json(const FrameBench& b, const PeakGflops& peak, int threads, Precision precision, int frames) {
+std::string bench_json(const FrameBench& b, const PeakGflops& peak, int threads, Precision precision, int frames,
+                       const ParallelTrackersFigures& side) {
     // %.6g: the figures as they have always been written (an ostream's default precision).
     auto num = [](double v) { return json_number(v, 6); };
     const FrameTimings& ex = b.exit_aware;
@@ -193,6 +194,7 @@ std::string bench_json(const FrameBench& b, const PeakGflops& peak, int threads,
     field("precision", json_string(precision_name(precision)));
     field("isa", json_string(isa_name(active_isa())));
     field("frames", std::to_string(frames));
+    field("parallel_trackers", to_json(side));
     field("baseline", json_string(b.baseline_note));
     field("baseline_frame_ms_p50", b.have_baseline ? num(percentiles(b.baseline.frame_ms).p50) : "null");
     const std::map<std::string, BlockRow> blocks = group(ex.nodes, block_key),

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "bench/frame_bench.h"
+#include "bench/parallel_trackers.h"
 
 namespace exot {
 
@@ -18,6 +19,8 @@ std::string format_bench_report(const FrameBench& b, double peak_gflops, bool pe
 
 // {"frame_ms_p50": ..., ..., "blocks": [{"block", "ms", "gmac", "baseline_ms"}, ...]}; a
 // missing baseline figure is null.
-std::string bench_json(const FrameBench& b, const PeakGflops& peak, int threads, Precision precision, int frames);
+// side: the Trackers-side-by-side figures (`parallel_trackers`, null when not measured).
+std::string bench_json(const FrameBench& b, const PeakGflops& peak, int threads, Precision precision, int frames,
+                       const ParallelTrackersFigures& side);
 
 }  // namespace exot

@@ -7,6 +7,7 @@
 
 #include "bench/bench_report.h"
 #include "bench/frame_bench.h"
+#include "bench/parallel_trackers.h"
 #include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
 #include "tracker/cli/args.h"
@@ -21,14 +22,15 @@ namespace {
 
 const char* kBenchUsage =
     "usage: exot bench --weights W.exot [--frames DIR] [--threads N] [--frames-count N] [--json FILE]\n"
-    "                  [--isa avx512|avx2|scalar] [--precision fp32|bf16] [--no-baseline] [--nodes]\n"
+    "                  [--isa avx512|avx2|scalar] [--precision fp32|bf16] [--no-baseline] [--nodes] [--trackers T]\n"
     "DIR defaults to data/demo_clip (the bundled clip); frames are cycled if N exceeds them.\n"
-    "--no-baseline skips the OpenBLAS baseline run; --nodes prints every conv and GEMM node.";
+    "--no-baseline skips the OpenBLAS baseline run; --nodes prints every conv and GEMM node.\n"
+    "--trackers T also measures T trackers side by side (1 thread each, one model) against one alone.";
 
 }  // namespace
 
 int cmd_bench(int argc, char** argv) {
-    CliArgs a(argc, argv, {"weights", "frames", "threads", "frames-count", "json", "isa", "precision"},
+    CliArgs a(argc, argv, {"weights", "frames", "threads", "frames-count", "json", "isa", "precision", "trackers"},
               {"help", "no-baseline", "nodes"});
     if (a.flag("help")) {
         std::puts(kBenchUsage);
@@ -38,6 +40,7 @@ int cmd_bench(int argc, char** argv) {
     const std::string dir = a.str("frames", "data/demo_clip");
     const int threads = a.integer("threads", default_threads(), 1, 256);
     const int count = a.integer("frames-count", 40, 1, 1000000);
+    const int side_by_side = a.has("trackers") ? a.integer("trackers", 2, 2, 64) : 0;
     const std::string precision = a.str("precision", "fp32");
     Precision prec;
     if (!parse_precision(precision, &prec)) throw UsageError("--precision must be fp32 or bf16");
@@ -68,9 +71,13 @@ int cmd_bench(int argc, char** argv) {
     settings.baseline = !a.flag("no-baseline");
     const FrameBench b = run_frame_bench(settings, frames, init);
     std::fputs(format_bench_report(b, peak.used, a.flag("nodes")).c_str(), stdout);
+    const ParallelTrackersFigures side =
+        side_by_side ? measure_parallel_trackers(weights_path, prec, frames, init, side_by_side, count)
+                     : ParallelTrackersFigures{};
+    if (side.trackers) std::printf("\n%s\n", describe(side).c_str());
 
     if (a.has("json")) {
-        write_text_file(a.str("json"), bench_json(b, peak, threads, prec, count));
+        write_text_file(a.str("json"), bench_json(b, peak, threads, prec, count, side));
         std::printf("\nwrote %s\n", a.str("json").c_str());
     }
     return 0;
