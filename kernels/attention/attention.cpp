@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "engine/cpu_features.h"
+#include "engine/scratch.h"
 #include "engine/tensor.h"
 #include "engine/thread_pool.h"
 #include "kernels/ops/x86/ops_x86.h"
@@ -32,15 +33,10 @@ void check_args(int64_t L, int64_t S, int heads, int head_dim, const float* q, i
         fail("k/v missing or their row stride < heads*head_dim");
 }
 
-// Grows-only per-thread scratch (pool workers live for the whole program).
+// This thread's scratch for one tile or row (pool workers live for the whole program).
 float* thread_scratch(size_t floats) {
-    thread_local AlignedPtr buf;
-    thread_local size_t capacity = 0;
-    if (capacity < floats) {
-        buf = aligned_alloc_floats(floats);
-        capacity = floats;
-    }
-    return buf.get();
+    thread_local ScratchBuffer buf;
+    return buf.get<float>(floats);
 }
 
 size_t portable_scratch_floats(const AttentionArgs& a) {
@@ -197,14 +193,8 @@ void attention(int64_t L, int64_t S, int heads, int head_dim, const float* q, in
     }
     if (pack) {
         // Every query tile of a head reads the same K and V: pack them once per head first.
-        thread_local AlignedPtr packed;
-        thread_local size_t packed_capacity = 0;
-        const size_t need = packed_head * size_t(heads);
-        if (packed_capacity < need) {
-            packed = aligned_alloc_floats(need);
-            packed_capacity = need;
-        }
-        float* dst = packed.get();
+        thread_local ScratchBuffer packed;
+        float* dst = packed.get<float>(packed_head * size_t(heads));
         pool.parallel_for(heads, [&](int64_t h, int) { pack(a, int(h), dst + size_t(h) * packed_head); });
         a.packed = dst;
     }

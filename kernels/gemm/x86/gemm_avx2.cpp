@@ -2,6 +2,7 @@
 // 1 broadcast). Panels wider than 16 (packed for AVX-512) are run as 16-column slices.
 #include <immintrin.h>
 
+#include "kernels/gemm/gemm_store_generic.h"
 #include "kernels/gemm/x86/gemm_x86.h"
 
 namespace exot {

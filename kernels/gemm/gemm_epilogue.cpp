@@ -1,0 +1,42 @@
+#include "kernels/gemm/gemm_epilogue.h"
+
+#include <algorithm>
+
+namespace exot {
+namespace gemm_detail {
+
+BlockEpilogue block_epilogue(const GemmEpilogue& ep, float alpha, float beta, bool first, bool last) {
+    BlockEpilogue b;
+    b.alpha = alpha;
+    b.load_c = first ? beta != 0.f : true;
+    b.beta = first ? beta : 1.f;
+    if (first) b.bias = ep.bias;
+    if (last) {
+        b.post_scale = ep.post_scale;
+        b.post_shift = ep.post_shift;
+        b.relu = ep.relu;
+    }
+    if (residual_after_sum(ep) ? last : first) b.residual = ep.residual;
+    b.ldr = ep.ldr;
+    return b;
+}
+
+void epilogue_on_zero_product(int64_t M, int64_t N, float* C, int64_t ldc, float beta, const GemmEpilogue& ep) {
+    for (int64_t m = 0; m < M; ++m) {
+        float* c = C + m * ldc;
+        for (int64_t n = 0; n < N; ++n) {
+            float v = beta != 0.f ? beta * c[n] : 0.f;
+            if (ep.bias) v += ep.bias[n];
+            if (ep.post_scale) {
+                v = v * ep.post_scale[n];
+                v = v + ep.post_shift[n];
+            }
+            if (ep.residual) v += ep.residual[m * ep.ldr + n];
+            if (ep.relu) v = std::max(v, 0.f);
+            c[n] = v;
+        }
+    }
+}
+
+}  // namespace gemm_detail
+}  // namespace exot
