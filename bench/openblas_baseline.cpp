@@ -7,8 +7,8 @@
 #include <tuple>
 #include <vector>
 
+#include "engine/scratch.h"
 #include "engine/thread_pool.h"
-#include "kernels/gemm/gemm_substitute.h"
 #include "kernels/conv/im2col.h"
 
 #if EXOT_HAVE_OPENBLAS
@@ -45,9 +45,8 @@ const float* unpacked(const PackedMatrix& B) {
 
 // This thread's column matrix, grown on demand (warm-up) and then reused.
 float* scratch(size_t floats) {
-    thread_local std::vector<float> buf;
-    if (buf.size() < floats) buf.resize(floats);
-    return buf.data();
+    thread_local ScratchBuffer buf;
+    return buf.get<float>(floats);
 }
 
 // The epilogue as GemmEpilogue defines it: + bias, (* post_scale + post_shift), + residual,
@@ -107,7 +106,7 @@ void baseline_gemm(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda,
 }
 
 void baseline_conv2d(const Conv2dLayer& c, const float* in, int H, int W, float* out, const float* residual,
-                     bool relu) {
+                     bool relu, float* /*scratch: the baseline keeps its own*/) {
     const Conv2dShape& s = c.s;
     // The im2col column order must match the one the weights were reordered to (c.cblock).
     const Im2colGeometry g{H, W, s.cin, s.kh, s.kw, s.stride, s.pad,
@@ -138,23 +137,29 @@ void baseline_conv2d(const Conv2dLayer& c, const float* in, int H, int W, float*
              residual_in_place ? nullptr : residual, N, relu);
 }
 
-const GemmSubstitute kOpenBlas{&baseline_gemm_packed, &baseline_gemm, &baseline_conv2d};
+// The baseline makes no promise that a convolution may write over its residual.
+bool baseline_residual_may_be_output(const Conv2dLayer&, int, int) { return false; }
+
+const GemmKernelSet kOpenBlas{&baseline_gemm_packed, &baseline_gemm, &baseline_conv2d, &baseline_residual_may_be_output};
+bool g_alive = false;   // one baseline at a time (the OpenBLAS thread count is process-wide)
 
 }  // namespace
 
 bool openblas_baseline_available() { return true; }
 
 ScopedOpenBlasBaseline::ScopedOpenBlasBaseline(int threads) {
-    if (gemm_substitute()) throw std::runtime_error("a GEMM substitute is already installed");
+    if (g_alive) throw std::runtime_error("an OpenBLAS baseline already exists");
+    g_alive = true;
     openblas_set_num_threads(threads);
-    set_gemm_substitute(&kOpenBlas);
 }
 
 ScopedOpenBlasBaseline::~ScopedOpenBlasBaseline() {
-    set_gemm_substitute(nullptr);
     std::lock_guard<std::mutex> lk(g_unpacked_mu);
     g_unpacked.clear();
+    g_alive = false;
 }
+
+const GemmKernelSet& ScopedOpenBlasBaseline::kernels() const { return kOpenBlas; }
 
 std::string ScopedOpenBlasBaseline::description() const {
     std::string config = openblas_get_config();
@@ -172,6 +177,7 @@ ScopedOpenBlasBaseline::ScopedOpenBlasBaseline(int) {
 }
 ScopedOpenBlasBaseline::~ScopedOpenBlasBaseline() = default;
 std::string ScopedOpenBlasBaseline::description() const { return "unavailable"; }
+const GemmKernelSet& ScopedOpenBlasBaseline::kernels() const { return our_gemm_kernels(); }
 
 #endif
 

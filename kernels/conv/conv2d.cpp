@@ -6,7 +6,6 @@
 #include <vector>
 
 #include "engine/cpu_features.h"
-#include "kernels/gemm/gemm_substitute.h"
 #include "kernels/conv/im2col.h"
 
 namespace exot {
@@ -255,7 +254,6 @@ GemmEpilogue conv_epilogue(const Conv2dLayer& c, const Im2colGeometry& g) {
 
 bool conv2d_residual_may_be_output(const Conv2dLayer& c, int H, int W) {
     if (c.w.empty()) return false;
-    if (gemm_substitute()) return false;   // the baseline path makes no such promise
     GemmEpilogue ep = conv_epilogue(c, geometry(c.s, H, W, c.cblock));
     static const float probe = 0.f;
     ep.residual = &probe;
@@ -275,7 +273,6 @@ void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out
                  bool relu, float* scratch) {
     if (c.w.empty()) throw std::invalid_argument("conv2d_nhwc: layer not initialised");
     if (!in || !out) throw std::invalid_argument("conv2d_nhwc: null input or output");
-    if (const GemmSubstitute* sub = gemm_substitute()) return sub->conv2d(c, in, H, W, out, residual, relu);
     const Im2colGeometry g = geometry(c.s, H, W, c.cblock);
     const int64_t M = static_cast<int64_t>(g.Ho) * g.Wo;
     const bool pointwise = is_pointwise(c.s);

@@ -106,7 +106,11 @@ struct Conv2dInputGrad {
 Conv2dInputGrad make_conv2d_input_grad(const Conv2dShape& s, const float* w_oihw, const float* out_scale_or_null);
 // H, W: the extent of the convolution's input (and so of dX).
 size_t conv2d_input_grad_scratch_floats(const Conv2dInputGrad& g, int H, int W);
-void conv2d_input_grad_nhwc(const Conv2dInputGrad& g, const float* dy, int H, int W, float* dx, float* scratch);
+// kernels: the set whose gemm_packed computes the product (gemm_kernel_set.h; ours by default).
+struct GemmKernelSet;
+const GemmKernelSet& our_gemm_kernels();
+void conv2d_input_grad_nhwc(const Conv2dInputGrad& g, const float* dy, int H, int W, float* dx, float* scratch,
+                            const GemmKernelSet& kernels = our_gemm_kernels());
 // Scatter-add over every (output pixel, weight) pair in double: the test reference.
 void conv2d_input_grad_reference_nhwc(const Conv2dShape& s, const float* w_oihw, const float* dy, int H, int W,
                                       float* dx);

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "kernels/conv/conv2d.h"
+#include "kernels/conv/gemm_kernel_set.h"
 #include "kernels/conv/im2col.h"
 
 namespace exot {
@@ -35,12 +36,13 @@ size_t conv2d_input_grad_scratch_floats(const Conv2dInputGrad& g, int H, int W) 
     return static_cast<size_t>(geo.Ho) * geo.Wo * static_cast<size_t>(geo.cols());
 }
 
-void conv2d_input_grad_nhwc(const Conv2dInputGrad& g, const float* dy, int H, int W, float* dx, float* scratch) {
+void conv2d_input_grad_nhwc(const Conv2dInputGrad& g, const float* dy, int H, int W, float* dx, float* scratch,
+                            const GemmKernelSet& kernels) {
     if (g.wt.empty()) throw std::invalid_argument("conv2d_input_grad_nhwc: not initialised");
     if (!dy || !dx || !scratch) throw std::invalid_argument("conv2d_input_grad_nhwc: null buffer");
     const Im2colGeometry geo = grad_geometry(g.s, H, W);
     const int64_t M = static_cast<int64_t>(geo.Ho) * geo.Wo;
-    gemm_packed(M, dy, g.s.cout, g.wt, scratch, geo.cols());
+    kernels.gemm_packed(M, dy, g.s.cout, g.wt, scratch, geo.cols(), GemmEpilogue{});
     col2im_nhwc(geo, scratch, dx);
 }
 

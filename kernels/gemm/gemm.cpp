@@ -10,7 +10,6 @@
 #include "kernels/gemm/gemm_driver.h"
 #include "kernels/gemm/gemm_fp32_traits.h"
 #include "kernels/gemm/gemm_pack.h"
-#include "kernels/gemm/gemm_substitute.h"
 
 namespace exot {
 
@@ -94,7 +93,6 @@ void general_impl(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, 
 
 void gemm_packed(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,
                  const GemmEpilogue& ep) {
-    if (const GemmSubstitute* sub = gemm_substitute()) return sub->gemm_packed(M, A, lda, B, C, ldc, ep);
     packed_impl(M, A, lda, B, C, ldc, ep, true);
 }
 
@@ -135,7 +133,6 @@ void gemm_packed_direct_conv(const DirectConvA& a, const PackedMatrix& B, float*
 
 void gemm(int64_t M, int64_t N, int64_t K, const float* A, int64_t lda, const float* B, int64_t ldb,
           bool trans_b, float* C, int64_t ldc, float alpha, float beta) {
-    if (const GemmSubstitute* sub = gemm_substitute()) return sub->gemm(M, N, K, A, lda, B, ldb, trans_b, C, ldc, alpha, beta);
     general_impl(M, N, K, A, lda, B, ldb, trans_b, C, ldc, alpha, beta, true);
 }
 

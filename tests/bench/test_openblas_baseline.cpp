@@ -1,5 +1,5 @@
-// The benchmark's baseline path (bench/openblas_baseline.h): with it installed, GEMMs and
-// convolutions run through OpenBLAS and must give our kernels' results within fp32 rounding,
+// The benchmark's baseline path (bench/openblas_baseline.h): its kernel set runs GEMMs and
+// convolutions through OpenBLAS and must give our kernels' results within fp32 rounding,
 // kernel by kernel (every epilogue and convolution path) and for the whole tiny model.
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
@@ -12,7 +12,7 @@
 #include "bench/openblas_baseline.h"
 #include "engine/thread_pool.h"
 #include "kernels/conv/conv2d.h"
-#include "kernels/gemm/gemm_substitute.h"
+#include "kernels/conv/gemm_kernel_set.h"
 #include "tests/support/test_support.h"
 #include "tracker/core/exot_tracker.h"
 #include "tracker/io/image_codec.h"
@@ -42,16 +42,16 @@ struct PoolGuard {
 
 }  // namespace
 
-TEST_CASE("the baseline installs itself as the GEMM substitute only while it lives") {
+TEST_CASE("the baseline is a kernel set of its own, one baseline at a time") {
     REQUIRE(openblas_baseline_available());
-    CHECK(gemm_substitute() == nullptr);
     {
         ScopedOpenBlasBaseline base(2);
-        CHECK(gemm_substitute() != nullptr);
+        CHECK(&base.kernels() != &our_gemm_kernels());
+        CHECK((base.kernels().gemm_packed != our_gemm_kernels().gemm_packed));
         CHECK(base.description().find("threads") != std::string::npos);
         CHECK_THROWS(ScopedOpenBlasBaseline(1));   // one at a time
     }
-    CHECK(gemm_substitute() == nullptr);
+    CHECK_NOTHROW(ScopedOpenBlasBaseline(1));   // gone with the first one
 }
 
 TEST_CASE("baseline gemm_packed equals ours with every epilogue") {
@@ -83,7 +83,7 @@ TEST_CASE("baseline gemm_packed equals ours with every epilogue") {
         {
             ScopedOpenBlasBaseline b(2);
             if (variant == 5) ep.residual = base.data();
-            gemm_packed(M, A.data(), K, B, base.data(), N, ep);
+            b.kernels().gemm_packed(M, A.data(), K, B, base.data(), N, ep);
         }
         expect_close(base, ours, K, "epilogue variant " + std::to_string(variant));
     }
@@ -100,7 +100,7 @@ TEST_CASE("baseline general gemm equals ours, B plain and transposed") {
         gemm(M, N, K, A.data(), K, B.data(), ldb, trans, ours.data(), N, 0.5f, 0.25f);
         {
             ScopedOpenBlasBaseline b(2);
-            gemm(M, N, K, A.data(), K, B.data(), ldb, trans, base.data(), N, 0.5f, 0.25f);
+            b.kernels().gemm(M, N, K, A.data(), K, B.data(), ldb, trans, base.data(), N, 0.5f, 0.25f);
         }
         expect_close(base, ours, K, trans ? "B transposed" : "B plain");
     }
@@ -137,7 +137,7 @@ TEST_CASE("baseline convolutions equal ours on every path") {
         conv2d_nhwc(c, in.data(), t.H, t.W, ours.data(), res.data(), true, scratch.data());
         {
             ScopedOpenBlasBaseline bl(2);
-            conv2d_nhwc(c, in.data(), t.H, t.W, base.data(), res.data(), true, nullptr);
+            bl.kernels().conv2d(c, in.data(), t.H, t.W, base.data(), res.data(), true, nullptr);
         }
         const std::string what = std::to_string(t.k) + "x" + std::to_string(t.k) + "/s" + std::to_string(t.stride) +
                                  " " + std::to_string(t.cin) + "->" + std::to_string(t.cout);
@@ -168,7 +168,9 @@ TEST_CASE("the tiny model through the baseline gives our boxes and scores") {
         feat_a.emplace_back(f, f + ours.network().search_tokens() * ours.network().config().hidden_dim);
     }
     ScopedOpenBlasBaseline baseline(2);
-    ExotTracker base(weights);
+    TrackerOptions base_opt;
+    base_opt.gemm_kernels = &baseline.kernels();
+    ExotTracker base(weights, base_opt);
     base.initialize(frames[0], init);
     double feat_diff = 0;
     for (size_t i = 1; i < frames.size(); ++i) {

@@ -130,11 +130,13 @@ int cmd_bench(int argc, char** argv) {
                 threads, peak512, peak2, peak_bf16, peak);
 
     auto weights = ExotWeights::load(weights_path, prec);
+    const GemmKernelSet* gemm_kernels = nullptr;   // ours; the baseline's for its run
     // One run over the frames; `odin` selects the exit-aware frame or the frame without the ODIN step.
     auto run = [&](bool odin, std::vector<double>* frame_ms, std::vector<double>* ood_ms, std::vector<double>* odin_ms,
                    std::vector<double>* tmpl_ms, std::vector<NodeStats>* nodes) {
         TrackerOptions opt;
         opt.odin = odin;
+        opt.gemm_kernels = gemm_kernels;
         ExotTracker tracker(weights, opt);
         tracker.initialize(frames[0], init);
         const int warm = 3;
@@ -176,6 +178,7 @@ int cmd_bench(int argc, char** argv) {
         if (prec != Precision::Fp32) weights = ExotWeights::load(weights_path);
         ScopedOpenBlasBaseline baseline(threads);
         baseline_note = baseline.description();
+        gemm_kernels = &baseline.kernels();
         run(true, &base_ms, &base_ood_ms, &base_odin_ms, &base_tmpl_ms, &base_nodes);
     }
     const bool have_base = !base_ms.empty() && base_nodes.size() == nodes.size();

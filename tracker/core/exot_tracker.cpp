@@ -45,7 +45,8 @@ bool ood_finite(const OodHead& head) {
 }  // namespace
 
 ExotTracker::ExotTracker(std::shared_ptr<const ExotWeights> weights, const TrackerOptions& opt)
-    : net_(std::move(weights), opt.keep_intermediates), opt_(opt) {
+    : net_(std::move(weights), opt.keep_intermediates, opt.gemm_kernels ? *opt.gemm_kernels : our_gemm_kernels()),
+      opt_(opt) {
     const ExotConfig& c = net_.config();
     epsilon_ = opt.epsilon >= 0 ? opt.epsilon : c.odin_epsilon;
     exit_hold_ = opt.exit_hold >= 0 ? opt.exit_hold == 1 : c.exit_hold;
@@ -53,8 +54,8 @@ ExotTracker::ExotTracker(std::shared_ptr<const ExotWeights> weights, const Track
                          std::isnan(opt.exit_threshold) ? c.exit_threshold : opt.exit_threshold);
     if (const OodHead* ood = net_.ood_head(); ood && opt_.odin) {
         const OodHeadWeights& w = ood->weights();
-        odin_grad_ = std::make_unique<OodGradient>(w);
-        perturbed_head_ = std::make_unique<OodHead>(w);
+        odin_grad_ = std::make_unique<OodGradient>(w, net_.gemm_kernels());
+        perturbed_head_ = std::make_unique<OodHead>(w, net_.gemm_kernels());
         const size_t n = size_t(w.in_size) * w.in_size * w.in_channels;
         odin_gradient_.assign(n, 0.f);
         odin_sign_.assign(n, 0.f);

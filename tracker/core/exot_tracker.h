@@ -24,6 +24,8 @@ struct TrackerOptions {
     int exit_hold = -1;         // hold the search state on low-score frames: 0 off, 1 on, < 0 the file's default
     bool odin = true;           // run the perturbation (otherwise score_perturbed = score)
     bool keep_intermediates = false;
+    // The GEMM-based kernels of every graph (null: ours); the benchmark's baseline passes its own.
+    const GemmKernelSet* gemm_kernels = nullptr;
 };
 
 struct FrameResult {

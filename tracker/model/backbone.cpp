@@ -48,8 +48,8 @@ Backbone load_backbone(const WeightsFile& f, const ExotConfig& cfg, LayerStore& 
 }
 
 BackboneNodes add_backbone(Graph& g, const Backbone& b, const FeatureMap& input, const std::string& tag,
-                           ValueId projected_out) {
-    FeatureMap x = add_conv(g, tag + ".stem", *b.stem, input, true);
+                           ValueId projected_out, const GemmKernelSet& k) {
+    FeatureMap x = add_conv(g, k, tag + ".stem", *b.stem, input, true);
     // 3x3/2 max pool, padding 1
     FeatureMap pooled;
     pooled.h = max_pool2d_output_size(x.h, 3, 2, 1);
@@ -68,10 +68,10 @@ BackboneNodes add_backbone(Graph& g, const Backbone& b, const FeatureMap& input,
         for (size_t bi = 0; bi < b.layers[li].size(); ++bi) {
             const BottleneckBlock& blk = b.layers[li][bi];
             const std::string n = tag + ".layer" + std::to_string(li + 1) + "." + std::to_string(bi);
-            const FeatureMap identity = blk.downsample ? add_conv(g, n + ".downsample", *blk.downsample, x, false) : x;
-            FeatureMap y = add_conv(g, n + ".conv1", *blk.conv1, x, true);
-            y = add_conv(g, n + ".conv2", *blk.conv2, y, true);
-            x = add_conv(g, n + ".conv3", *blk.conv3, y, true, identity.id);  // relu(bn3(conv3) + identity)
+            const FeatureMap identity = blk.downsample ? add_conv(g, k, n + ".downsample", *blk.downsample, x, false) : x;
+            FeatureMap y = add_conv(g, k, n + ".conv1", *blk.conv1, x, true);
+            y = add_conv(g, k, n + ".conv2", *blk.conv2, y, true);
+            x = add_conv(g, k, n + ".conv3", *blk.conv3, y, true, identity.id);  // relu(bn3(conv3) + identity)
         }
     }
     BackboneNodes out;
@@ -81,11 +81,12 @@ BackboneNodes add_backbone(Graph& g, const Backbone& b, const FeatureMap& input,
         FeatureMap p{projected_out, x.h, x.w, c->s.cout};
         Graph* gp = &g;
         const FeatureMap src = x;
+        const auto conv2d = k.conv2d;
         g.add_node(tag + ".bottleneck", "conv", {src.id}, {projected_out}, double(x.h) * x.w * c->s.cin * c->s.cout,
-                   [=] { conv2d_nhwc(*c, gp->data(src.id), src.h, src.w, gp->data(projected_out), nullptr, false, nullptr); });
+                   [=] { conv2d(*c, gp->data(src.id), src.h, src.w, gp->data(projected_out), nullptr, false, nullptr); });
         out.projected = p;
     } else {
-        out.projected = add_conv(g, tag + ".bottleneck", *b.projection, x, false);
+        out.projected = add_conv(g, k, tag + ".bottleneck", *b.projection, x, false);
     }
     return out;
 }

@@ -39,6 +39,6 @@ struct BackboneNodes {
 // Adds the backbone's nodes for an input image [size, size, 3]; names are prefixed by `tag`.
 // The projection writes into `projected_out` when given (an external value), else a new value.
 BackboneNodes add_backbone(Graph& g, const Backbone& b, const FeatureMap& input, const std::string& tag,
-                           ValueId projected_out = -1);
+                           ValueId projected_out = -1, const GemmKernelSet& k = our_gemm_kernels());
 
 }  // namespace exot

@@ -42,14 +42,15 @@ ConfidenceHead load_confidence_head(const WeightsFile& f, const ExotConfig& cfg,
 }
 
 void add_corner_head(Graph& g, const CornerHead& h, const ExotConfig& cfg, ValueId memory, int64_t L, ValueId hs,
-                     ValueId pred_box) {
+                     ValueId pred_box, const GemmKernelSet& k) {
     const int fs = cfg.search_feat();
     const int64_t d = cfg.hidden_dim, n = int64_t(fs) * fs, first = L - n;
     Graph* gp = &g;
     // opt_feat = enc * (enc . hs): each search token scaled by its similarity to the decoder output
     const ValueId sim = g.value("corner_similarity", Shape{n});
+    const auto gemm = k.gemm;
     g.add_node("corner.similarity", "gemm", {memory, hs}, {sim}, double(n) * d, [=] {
-        gemm(n, 1, d, gp->data(memory) + first * d, d, gp->data(hs), 1, false, gp->data(sim), 1);
+        gemm(n, 1, d, gp->data(memory) + first * d, d, gp->data(hs), 1, false, gp->data(sim), 1, 1.f, 0.f);
     });
     const ValueId opt = g.value("corner_opt_feat", Shape{fs, fs, d});
     g.add_node("corner.weight_tokens", "scale", {memory, sim}, {opt}, double(n) * d,
@@ -61,8 +62,8 @@ void add_corner_head(Graph& g, const CornerHead& h, const ExotConfig& cfg, Value
         const auto& tower = b == 0 ? h.tl : h.br;
         FeatureMap x = opt_map;
         for (int i = 0; i < 4; ++i)
-            x = add_conv(g, std::string("corner.") + names[b] + ".conv" + std::to_string(i + 1), *tower[static_cast<size_t>(i)], x, true);
-        const FeatureMap score = add_conv(g, std::string("corner_score_") + names[b], b == 0 ? *h.tl_score : *h.br_score, x, false);
+            x = add_conv(g, k, std::string("corner.") + names[b] + ".conv" + std::to_string(i + 1), *tower[static_cast<size_t>(i)], x, true);
+        const FeatureMap score = add_conv(g, k, std::string("corner_score_") + names[b], b == 0 ? *h.tl_score : *h.br_score, x, false);
         const ValueId prob = g.value(std::string("corner_prob_") + names[b], Shape{n});
         coords[b] = g.value(std::string("corner.") + names[b] + ".xy", Shape{2});
         const ValueId xy = coords[b];
@@ -86,15 +87,16 @@ void add_corner_head(Graph& g, const CornerHead& h, const ExotConfig& cfg, Value
     });
 }
 
-void add_confidence_head(Graph& g, const ConfidenceHead& h, ValueId hs, ValueId logit) {
+void add_confidence_head(Graph& g, const ConfidenceHead& h, ValueId hs, ValueId logit, const GemmKernelSet& k) {
     ValueId x = hs;
     const size_t n = h.layers.size();
     for (size_t i = 0; i + 1 < n; ++i)
-        x = add_linear(g, "cls_head." + std::to_string(i), *h.layers[i], h.biases[i], x, 1, -1, 0, true);
+        x = add_linear(g, k, "cls_head." + std::to_string(i), *h.layers[i], h.biases[i], x, 1, -1, 0, true);
     const PackedMatrix* last = h.layers[n - 1];
     const float* bias = h.biases[n - 1];
     Graph* gp = &g;
     const ValueId in = x;
+    const auto gemm_packed = k.gemm_packed;
     g.add_node("cls_head." + std::to_string(n - 1), "gemm", {in}, {logit}, double(last->k()), [=] {
         GemmEpilogue ep;
         ep.bias = bias;

@@ -31,8 +31,9 @@ ConfidenceHead load_confidence_head(const WeightsFile& f, const ExotConfig& cfg,
 // memory [L, d] (search tokens are the last feat*feat rows), hs [1, d].
 // Writes the normalised (cx, cy, w, h) box into `pred_box` (an external value of 4 floats).
 void add_corner_head(Graph& g, const CornerHead& h, const ExotConfig& cfg, ValueId memory, int64_t L, ValueId hs,
-                     ValueId pred_box);
+                     ValueId pred_box, const GemmKernelSet& k = our_gemm_kernels());
 // Writes the confidence logit into `logit` (external, 1 float).
-void add_confidence_head(Graph& g, const ConfidenceHead& h, ValueId hs, ValueId logit);
+void add_confidence_head(Graph& g, const ConfidenceHead& h, ValueId hs, ValueId logit,
+                         const GemmKernelSet& k = our_gemm_kernels());
 
 }  // namespace exot

@@ -29,7 +29,8 @@ std::shared_ptr<const ExotWeights> ExotWeights::load(std::shared_ptr<const Weigh
     return w;
 }
 
-ExotNetwork::ExotNetwork(std::shared_ptr<const ExotWeights> weights, bool keep) : w_(std::move(weights)) {
+ExotNetwork::ExotNetwork(std::shared_ptr<const ExotWeights> weights, bool keep, const GemmKernelSet& kernels)
+    : w_(std::move(weights)), kernels_(&kernels) {
     const ExotConfig& c = w_->cfg;
     const int d = c.hidden_dim, T = c.template_size, S = c.search_size;
     tt_ = c.template_feat() * c.template_feat();
@@ -48,7 +49,7 @@ ExotNetwork::ExotNetwork(std::shared_ptr<const ExotWeights> weights, bool keep) 
         Graph& g = template_graph_;
         const FeatureMap in{g.external("template_input", Shape{T, T, 3}, template_in_.data()), T, T, 3};
         const ValueId out = g.external("template_feat", Shape{tt_, d}, template_feat_.data());
-        const BackboneNodes b = add_backbone(g, w_->backbone, in, "template", out);
+        const BackboneNodes b = add_backbone(g, w_->backbone, in, "template", out, kernels);
         if (keep) g.keep(b.layer3.id);
         g.plan();
     }
@@ -57,17 +58,17 @@ ExotNetwork::ExotNetwork(std::shared_ptr<const ExotWeights> weights, bool keep) 
         const FeatureMap in{g.external("search_input", Shape{S, S, 3}, search_in_.data()), S, S, 3};
         const ValueId search_tokens =
             g.external("search_feat", Shape{st_, d}, seq_.data() + size_t(2 * tt_) * d);
-        const BackboneNodes b = add_backbone(g, w_->backbone, in, "search", search_tokens);
+        const BackboneNodes b = add_backbone(g, w_->backbone, in, "search", search_tokens, kernels);
         if (keep) g.keep(b.layer3.id);
         const ValueId seq = g.external("seq_feat", Shape{L_, d}, seq_.data());
         const ValueId pos = g.external("seq_pos", Shape{L_, d}, pos_.data());
         // The encoder reads seq_feat, which the search projection above has just written.
-        const ValueId memory = add_encoder(g, w_->transformer, seq, pos, mask_.data(), L_);
-        const ValueId hs = add_decoder(g, w_->transformer, memory, pos, mask_.data(), L_);
+        const ValueId memory = add_encoder(g, w_->transformer, seq, pos, mask_.data(), L_, kernels);
+        const ValueId hs = add_decoder(g, w_->transformer, memory, pos, mask_.data(), L_, kernels);
         const ValueId box = g.external("pred_boxes", Shape{4}, box_.data());
-        add_corner_head(g, w_->corner, c, memory, L_, hs, box);
+        add_corner_head(g, w_->corner, c, memory, L_, hs, box, kernels);
         const ValueId logit = g.external("cls_logit", Shape{1}, logit_.data());
-        add_confidence_head(g, w_->confidence, hs, logit);
+        add_confidence_head(g, w_->confidence, hs, logit, kernels);
         if (keep) {
             for (const char* n : {"corner_opt_feat", "corner_score_tl", "corner_score_br", "corner_prob_tl",
                                   "corner_prob_br", "corner.tl.xy", "corner.br.xy"})
@@ -77,7 +78,7 @@ ExotNetwork::ExotNetwork(std::shared_ptr<const ExotWeights> weights, bool keep) 
         }
         g.plan();
     }
-    if (c.ood_head) ood_ = std::make_unique<OodHead>(w_->ood);
+    if (c.ood_head) ood_ = std::make_unique<OodHead>(w_->ood, kernels);
 }
 
 void ExotNetwork::run_template(int slot) {

@@ -44,7 +44,9 @@ struct ExotWeights {
 class ExotNetwork {
 public:
     // keep_intermediates: keep every named tensor alive for dumps (parity tests, --dump).
-    explicit ExotNetwork(std::shared_ptr<const ExotWeights> weights, bool keep_intermediates = false);
+    // kernels: the GEMM-based kernels every node calls (ours, or the benchmark's baseline).
+    explicit ExotNetwork(std::shared_ptr<const ExotWeights> weights, bool keep_intermediates = false,
+                         const GemmKernelSet& kernels = our_gemm_kernels());
 
     const ExotConfig& config() const { return w_->cfg; }
     int template_tokens() const { return tt_; }
@@ -72,6 +74,7 @@ public:
     const float* search_feat() const { return seq_.data() + size_t(2 * tt_) * config().hidden_dim; }
     OodHead* ood_head() { return ood_.get(); }
     const OodHead* ood_head() const { return ood_.get(); }
+    const GemmKernelSet& gemm_kernels() const { return *kernels_; }
 
     Graph& template_graph() { return template_graph_; }
     Graph& search_graph() { return search_graph_; }
@@ -81,6 +84,7 @@ public:
 
 private:
     std::shared_ptr<const ExotWeights> w_;
+    const GemmKernelSet* kernels_;
     int tt_ = 0, st_ = 0, L_ = 0;
     std::vector<float> template_in_, search_in_, template_feat_, seq_, pos_, box_, logit_;
     std::vector<uint8_t> mask_;

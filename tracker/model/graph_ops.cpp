@@ -5,7 +5,7 @@
 
 namespace exot {
 
-FeatureMap add_conv(Graph& g, const std::string& name, const Conv2dLayer& conv, const FeatureMap& in, bool relu,
+FeatureMap add_conv(Graph& g, const GemmKernelSet& k, const std::string& name, const Conv2dLayer& conv, const FeatureMap& in, bool relu,
                     ValueId residual) {
     const Conv2dShape& s = conv.s;
     FeatureMap out;
@@ -21,20 +21,21 @@ FeatureMap add_conv(Graph& g, const std::string& name, const Conv2dLayer& conv, 
     if (scratch >= 0) outputs.push_back(scratch);
     // The residual (a block's input or its downsampled copy) is dead after this node: writing
     // the output over it saves a buffer's worth of memory traffic in the memory-bound 1x1s.
-    if (residual >= 0 && conv2d_residual_may_be_output(conv, in.h, in.w)) g.reuse_buffer(out.id, residual);
+    if (residual >= 0 && k.conv2d_residual_may_be_output(conv, in.h, in.w)) g.reuse_buffer(out.id, residual);
     const double macs = double(out.h) * out.w * s.cout * s.cin * s.kh * s.kw;
     const Conv2dLayer* c = &conv;
     const FeatureMap src = in;
     const ValueId o = out.id;
     Graph* gp = &g;
+    const auto conv2d = k.conv2d;
     g.add_node(name, "conv", inputs, outputs, macs, [=] {
-        conv2d_nhwc(*c, gp->data(src.id), src.h, src.w, gp->data(o), residual >= 0 ? gp->data(residual) : nullptr,
+        conv2d(*c, gp->data(src.id), src.h, src.w, gp->data(o), residual >= 0 ? gp->data(residual) : nullptr,
                     relu, scratch >= 0 ? gp->data(scratch) : nullptr);
     });
     return out;
 }
 
-ValueId add_linear(Graph& g, const std::string& name, const PackedMatrix& w, const float* bias, ValueId in,
+ValueId add_linear(Graph& g, const GemmKernelSet& k, const std::string& name, const PackedMatrix& w, const float* bias, ValueId in,
                    int64_t rows, int64_t lda, int64_t in_row_offset, bool relu, ValueId residual) {
     const int64_t N = w.n(), K = w.k();
     if (lda < 0) lda = K;
@@ -43,6 +44,7 @@ ValueId add_linear(Graph& g, const std::string& name, const PackedMatrix& w, con
     if (residual >= 0) inputs.push_back(residual);
     const PackedMatrix* W = &w;
     Graph* gp = &g;
+    const auto gemm_packed = k.gemm_packed;
     g.add_node(name, "gemm", inputs, {out}, double(rows) * N * K, [=] {
         GemmEpilogue ep;
         ep.bias = bias;

@@ -1,5 +1,6 @@
 // Adding kernel calls to a graph: each helper creates the output value (and any scratch),
-// counts the multiply-accumulates, and registers a node that calls one kernel.
+// counts the multiply-accumulates, and registers a node that calls one kernel. GEMMs and
+// convolutions call the set k (ours, or the benchmark's baseline) the node was built with.
 #pragma once
 
 #include <cstdint>
@@ -7,6 +8,7 @@
 
 #include "engine/graph.h"
 #include "kernels/conv/conv2d.h"
+#include "kernels/conv/gemm_kernel_set.h"
 #include "kernels/gemm/gemm.h"
 
 namespace exot {
@@ -17,12 +19,12 @@ struct FeatureMap {
 };
 
 // conv (+ folded BN, bias) (+ residual) (+ relu), NHWC.
-FeatureMap add_conv(Graph& g, const std::string& name, const Conv2dLayer& conv, const FeatureMap& in,
+FeatureMap add_conv(Graph& g, const GemmKernelSet& k, const std::string& name, const Conv2dLayer& conv, const FeatureMap& in,
                     bool relu, ValueId residual = -1);
 
 // out[rows, N] = in[rows, K] (row stride lda) * W^T + bias (+ residual) (+ relu).
 // in_offset/lda let a node read a row range or column block of a larger value.
-ValueId add_linear(Graph& g, const std::string& name, const PackedMatrix& w, const float* bias, ValueId in,
+ValueId add_linear(Graph& g, const GemmKernelSet& k, const std::string& name, const PackedMatrix& w, const float* bias, ValueId in,
                    int64_t rows, int64_t lda = -1, int64_t in_row_offset = 0, bool relu = false,
                    ValueId residual = -1);
 

@@ -5,7 +5,7 @@
 
 namespace exot {
 
-OodGradient::OodGradient(const OodHeadWeights& w) : w_(w) {
+OodGradient::OodGradient(const OodHeadWeights& w, const GemmKernelSet& k) : w_(w), kernels_(&k) {
     if (!w.conv1_oihw || !w.conv2_oihw || !w.fc1_weight || !w.fc2_weight || !w.h_weight || !w.g_weight)
         throw std::invalid_argument("OodGradient: the head's raw weights are missing");
     const int n = w.in_size, r = w.reduce;
@@ -70,17 +70,17 @@ void OodGradient::input_gradient(OodHead& head, OdinVersion v, float* grad) {
     const float* z2 = head.fc2_out();
     for (int j = 0; j < w.mlp2; ++j)
         if (!(z2[j] > 0)) du[j] = 0;
-    gemm_packed(1, du, w.mlp2, fc2_t_, dr_.data(), w.mlp1);
+    kernels_->gemm_packed(1, du, w.mlp2, fc2_t_, dr_.data(), w.mlp1, GemmEpilogue{});
     const float* z1 = head.fc1_out();
     for (int j = 0; j < w.mlp1; ++j)
         if (!(z1[j] > 0)) dr_[size_t(j)] = 0;
-    gemm_packed(1, dr_.data(), w.mlp1, fc1_t_, dpooled_.data(), r);
+    kernels_->gemm_packed(1, dr_.data(), w.mlp1, fc1_t_, dpooled_.data(), r, GemmEpilogue{});
 
     // The pool gives each of the rh*rw pixels of the conv2 output d_pooled / (rh*rw): every im2col
     // row of conv2 gets the same gradient taps = dy * W2 (BN2's scale folded into W2).
     const float inv = 1.0f / float(rh_ * rw_);
     for (int c = 0; c < r; ++c) dpooled_[size_t(c)] *= inv;
-    gemm_packed(1, dpooled_.data(), r, conv2_t_.wt, taps_.data(), 9 * r);
+    kernels_->gemm_packed(1, dpooled_.data(), r, conv2_t_.wt, taps_.data(), 9 * r, GemmEpilogue{});
 
     // col2im of those identical rows, then conv1's BN + ReLU: the gradient reaches conv1's output
     // only where it was > 0. Input pixel (iy, ix) was read by output pixel (iy + 1 - ky, ix + 1 - kx).
@@ -105,7 +105,7 @@ void OodGradient::input_gradient(OodHead& head, OdinVersion v, float* grad) {
         }
 
     // conv1 (stride 2) + BN1: the transposed convolution with BN1's scale folded in.
-    conv2d_input_grad_nhwc(conv1_t_, da1_.data(), w.in_size, w.in_size, grad, scratch_.data());
+    conv2d_input_grad_nhwc(conv1_t_, da1_.data(), w.in_size, w.in_size, grad, scratch_.data(), *kernels_);
 }
 
 void odin_perturb(const float* x, const float* grad, int pixels, int channels, const float std_rgb[3], float eps,

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "kernels/conv/conv2d.h"
+#include "kernels/conv/gemm_kernel_set.h"
 #include "kernels/gemm/gemm.h"
 #include "tracker/model/model_config.h"
 #include "tracker/model/ood_head.h"
@@ -27,7 +28,8 @@ namespace exot {
 class OodGradient {
 public:
     // Packs what the backward needs from the head's weights; `w` must outlive this object.
-    explicit OodGradient(const OodHeadWeights& w);
+    // k: the GEMM-based kernels of its products (graph_ops.h).
+    explicit OodGradient(const OodHeadWeights& w, const GemmKernelSet& k = our_gemm_kernels());
 
     // After head.forward(x) on a head with the same weights: grad = d(-S)/dx, channel-last
     // [in_size, in_size, in_channels] (the gradient of upstream's loss -S). Allocates nothing.
@@ -35,6 +37,7 @@ public:
 
 private:
     const OodHeadWeights& w_;
+    const GemmKernelSet* kernels_;
     int rh_ = 0, rw_ = 0;              // extent of the reduce map (conv1's output)
     PackedMatrix fc2_t_, fc1_t_;       // B = W [out, in]: d_in = d_out * W
     Conv2dInputGrad conv2_t_, conv1_t_;

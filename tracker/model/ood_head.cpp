@@ -76,7 +76,7 @@ OodHeadWeights load_ood_head(const WeightsFile& f, const ExotConfig& cfg, LayerS
     return make_ood_head_weights(std::move(p), st);
 }
 
-OodHead::OodHead(const OodHeadWeights& w) : w_(w) {
+OodHead::OodHead(const OodHeadWeights& w, const GemmKernelSet& k) : w_(w) {
     Graph& g = graph_;
     const int n = w.in_size;
     input_.assign(static_cast<size_t>(n) * n * w.in_channels, 0.0f);
@@ -84,30 +84,31 @@ OodHead::OodHead(const OodHeadWeights& w) : w_(w) {
     f_.assign(h_.size(), 0.0f);
     const FeatureMap x{g.external("odin_batch_feat", Shape{n, n, w.in_channels}, input_.data()), n, n, w.in_channels};
     // conv1 + BN without the ReLU, so the backward can read its sign; the ReLU is its own node.
-    const FeatureMap a1 = add_conv(g, "odin.conv1", *w.conv1, x, false);
+    const FeatureMap a1 = add_conv(g, k, "odin.conv1", *w.conv1, x, false);
     a1_ = a1.id;
     FeatureMap r1 = a1;
     r1.id = g.value("odin.relu1", g.shape(a1.id));
     Graph* gp = &g;
     const int64_t a1n = g.shape(a1.id).numel();
     g.add_node("odin.relu1", "relu", {a1.id}, {r1.id}, 0, [=] { relu(gp->data(a1.id), gp->data(r1.id), a1n); });
-    const FeatureMap a2 = add_conv(g, "odin_reduce", *w.conv2, r1, false);
+    const FeatureMap a2 = add_conv(g, k, "odin_reduce", *w.conv2, r1, false);
     a2_ = a2.id;
     pooled_ = g.value("odin_pooled", Shape{w.reduce});
     const ValueId pooled = pooled_;
     g.add_node("odin.avgpool", "pool", {a2.id}, {pooled}, 0,
                [=] { global_avg_pool_nhwc(gp->data(a2.id), a2.h, a2.w, a2.c, gp->data(pooled)); });
-    z1_ = add_linear(g, "odin.fc0", *w.fc1, w.fc1_bias, pooled_, 1);
+    z1_ = add_linear(g, k, "odin.fc0", *w.fc1, w.fc1_bias, pooled_, 1);
     const ValueId r_1 = g.value("odin.fc0_relu", Shape{w.mlp1});
     const ValueId z1 = z1_;
     g.add_node("odin.fc0_relu", "relu", {z1}, {r_1}, 0, [=] { relu(gp->data(z1), gp->data(r_1), w.mlp1); });
-    z2_ = add_linear(g, "odin_fc1", *w.fc2, w.fc2_bias, r_1, 1);
+    z2_ = add_linear(g, k, "odin_fc1", *w.fc2, w.fc2_bias, r_1, 1);
     const ValueId u = g.value("odin.fc1_relu", Shape{w.mlp2});
     const ValueId z2 = z2_;
     g.add_node("odin.fc1_relu", "relu", {z2}, {u}, 0, [=] { relu(gp->data(z2), gp->data(u), w.mlp2); });
     const ValueId hv = g.external("odin_h", Shape{w.classes}, h_.data());
     const PackedMatrix* H = w.h;
     const float* hb = w.h_bias;
+    const auto gemm_packed = k.gemm_packed;
     g.add_node("odin.h", "gemm", {u}, {hv}, double(w.classes) * w.mlp2, [=] {
         GemmEpilogue ep;
         ep.bias = hb;

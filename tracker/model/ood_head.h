@@ -62,7 +62,8 @@ OodHeadWeights load_ood_head(const WeightsFile& f, const ExotConfig& cfg, LayerS
 // same graph runs on the feature and on its perturbed copy.
 class OodHead {
 public:
-    explicit OodHead(const OodHeadWeights& w);
+    // k: the GEMM-based kernels its nodes call (graph_ops.h).
+    explicit OodHead(const OodHeadWeights& w, const GemmKernelSet& k = our_gemm_kernels());
 
     // x: [in_size, in_size, in_channels].
     void forward(const float* x);

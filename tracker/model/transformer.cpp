@@ -112,31 +112,33 @@ Transformer load_transformer(const WeightsFile& f, const ExotConfig& cfg, LayerS
     return t;
 }
 
-ValueId add_encoder(Graph& g, const Transformer& t, ValueId src, ValueId pos, const uint8_t* mask, int64_t L) {
+ValueId add_encoder(Graph& g, const Transformer& t, ValueId src, ValueId pos, const uint8_t* mask, int64_t L,
+                    const GemmKernelSet& k) {
     const int64_t d = t.d;
     for (size_t i = 0; i < t.encoder.size(); ++i) {
         const EncoderLayer& e = t.encoder[i];
         const std::string n = "encoder." + std::to_string(i);
         const ValueId qk_in = add_sum(g, n + ".src_pos", src, pos);
-        const ValueId qk = add_linear(g, n + ".qk_proj", *e.attn.qk, e.attn.qk_bias, qk_in, L);
-        const ValueId v = add_linear(g, n + ".v_proj", *e.attn.v, e.attn.v_bias, src, L);
+        const ValueId qk = add_linear(g, k, n + ".qk_proj", *e.attn.qk, e.attn.qk_bias, qk_in, L);
+        const ValueId v = add_linear(g, k, n + ".v_proj", *e.attn.v, e.attn.v_bias, src, L);
         const ValueId att = add_attention(g, n + ".attention", t, L, L, qk, 0, 2 * d, qk, d, 2 * d, v, 0, d, mask);
-        const ValueId res1 = add_linear(g, n + ".out_proj", *e.attn.out, e.attn.out_bias, att, L, -1, 0, false, src);
+        const ValueId res1 = add_linear(g, k, n + ".out_proj", *e.attn.out, e.attn.out_bias, att, L, -1, 0, false, src);
         const ValueId x1 = add_layer_norm(g, n + ".norm1", res1, e.norm1.gamma, e.norm1.beta);
-        const ValueId h = add_linear(g, n + ".linear1", *e.ffn.w1, e.ffn.b1, x1, L, -1, 0, true);
-        const ValueId res2 = add_linear(g, n + ".linear2", *e.ffn.w2, e.ffn.b2, h, L, -1, 0, false, x1);
+        const ValueId h = add_linear(g, k, n + ".linear1", *e.ffn.w1, e.ffn.b1, x1, L, -1, 0, true);
+        const ValueId res2 = add_linear(g, k, n + ".linear2", *e.ffn.w2, e.ffn.b2, h, L, -1, 0, false, x1);
         src = add_layer_norm(g, n + ".norm2", res2, e.norm2.gamma, e.norm2.beta);
     }
     return src;
 }
 
-ValueId add_decoder(Graph& g, const Transformer& t, ValueId memory, ValueId pos, const uint8_t* mask, int64_t L) {
+ValueId add_decoder(Graph& g, const Transformer& t, ValueId memory, ValueId pos, const uint8_t* mask, int64_t L,
+                    const GemmKernelSet& k) {
     const int64_t d = t.d, nq = t.queries, nl = static_cast<int64_t>(t.decoder.size());
     Graph* gp = &g;
     // Keys and values of every layer's cross-attention at once: [L, nl*d] each.
     const ValueId mem_pos = add_sum(g, "decoder.memory_pos", memory, pos);
-    const ValueId keys = add_linear(g, "decoder.memory_keys", *t.memory_keys, t.memory_keys_bias, mem_pos, L);
-    const ValueId values = add_linear(g, "decoder.memory_values", *t.memory_values, t.memory_values_bias, memory, L);
+    const ValueId keys = add_linear(g, k, "decoder.memory_keys", *t.memory_keys, t.memory_keys_bias, mem_pos, L);
+    const ValueId values = add_linear(g, k, "decoder.memory_values", *t.memory_values, t.memory_values_bias, memory, L);
     const ValueId qpos = g.value("decoder.query_pos", Shape{nq, d});
     ValueId tgt = g.value("decoder.tgt0", Shape{nq, d});
     const float* qe = t.query_embed;
@@ -149,20 +151,20 @@ ValueId add_decoder(Graph& g, const Transformer& t, ValueId memory, ValueId pos,
         const std::string n = "decoder." + std::to_string(i);
         // self-attention among the queries
         const ValueId q_in = add_sum(g, n + ".tgt_pos", tgt, qpos);
-        const ValueId qk = add_linear(g, n + ".self_qk_proj", *l.self_attn.qk, l.self_attn.qk_bias, q_in, nq);
-        const ValueId v = add_linear(g, n + ".self_v_proj", *l.self_attn.v, l.self_attn.v_bias, tgt, nq);
+        const ValueId qk = add_linear(g, k, n + ".self_qk_proj", *l.self_attn.qk, l.self_attn.qk_bias, q_in, nq);
+        const ValueId v = add_linear(g, k, n + ".self_v_proj", *l.self_attn.v, l.self_attn.v_bias, tgt, nq);
         const ValueId sa = add_attention(g, n + ".self_attention", t, nq, nq, qk, 0, 2 * d, qk, d, 2 * d, v, 0, d, nullptr);
-        const ValueId r1 = add_linear(g, n + ".self_out_proj", *l.self_attn.out, l.self_attn.out_bias, sa, nq, -1, 0, false, tgt);
+        const ValueId r1 = add_linear(g, k, n + ".self_out_proj", *l.self_attn.out, l.self_attn.out_bias, sa, nq, -1, 0, false, tgt);
         const ValueId t1 = add_layer_norm(g, n + ".norm1", r1, l.norm1.gamma, l.norm1.beta);
         // cross-attention to the encoder memory
         const ValueId q2_in = add_sum(g, n + ".tgt_pos2", t1, qpos);
-        const ValueId q2 = add_linear(g, n + ".cross_q_proj", *l.cross_attn.q, l.cross_attn.q_bias, q2_in, nq);
+        const ValueId q2 = add_linear(g, k, n + ".cross_q_proj", *l.cross_attn.q, l.cross_attn.q_bias, q2_in, nq);
         const ValueId ca = add_attention(g, n + ".cross_attention", t, nq, L, q2, 0, d, keys, i * d, nl * d, values, i * d,
                                          nl * d, mask);
-        const ValueId r2 = add_linear(g, n + ".cross_out_proj", *l.cross_attn.out, l.cross_attn.out_bias, ca, nq, -1, 0, false, t1);
+        const ValueId r2 = add_linear(g, k, n + ".cross_out_proj", *l.cross_attn.out, l.cross_attn.out_bias, ca, nq, -1, 0, false, t1);
         const ValueId t2 = add_layer_norm(g, n + ".norm2", r2, l.norm2.gamma, l.norm2.beta);
-        const ValueId h = add_linear(g, n + ".linear1", *l.ffn.w1, l.ffn.b1, t2, nq, -1, 0, true);
-        const ValueId r3 = add_linear(g, n + ".linear2", *l.ffn.w2, l.ffn.b2, h, nq, -1, 0, false, t2);
+        const ValueId h = add_linear(g, k, n + ".linear1", *l.ffn.w1, l.ffn.b1, t2, nq, -1, 0, true);
+        const ValueId r3 = add_linear(g, k, n + ".linear2", *l.ffn.w2, l.ffn.b2, h, nq, -1, 0, false, t2);
         tgt = add_layer_norm(g, n + ".norm3", r3, l.norm3.gamma, l.norm3.beta);
     }
     return add_layer_norm(g, "decoder.norm", tgt, t.decoder_norm.gamma, t.decoder_norm.beta);

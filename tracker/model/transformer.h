@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "engine/graph.h"
+#include "kernels/conv/gemm_kernel_set.h"
 #include "tracker/model/layer_store.h"
 #include "tracker/model/model_config.h"
 
@@ -68,9 +69,9 @@ Transformer load_transformer(const WeightsFile& f, const ExotConfig& cfg, LayerS
 
 // src, pos: [L, d]; key_padding_mask: L bytes (nonzero = padding), read when the node runs.
 ValueId add_encoder(Graph& g, const Transformer& t, ValueId src, ValueId pos, const uint8_t* key_padding_mask,
-                    int64_t L);
+                    int64_t L, const GemmKernelSet& k = our_gemm_kernels());
 // Returns hs [queries, d] after the decoder's final norm.
 ValueId add_decoder(Graph& g, const Transformer& t, ValueId memory, ValueId pos, const uint8_t* key_padding_mask,
-                    int64_t L);
+                    int64_t L, const GemmKernelSet& k = our_gemm_kernels());
 
 }  // namespace exot
