@@ -1,11 +1,18 @@
 // Single-precision GEMM: weights packed once into panels for the active ISA's microkernel,
 // activations multiplied against them with a fused epilogue (bias, residual, relu).
 //
-// Loop structure (BLIS style): the output is cut into (M-block x N-block) tasks handed to the
-// global pool; inside a task K is cut into blocks of about 256 so one B panel slice (kc x 32)
-// stays in L1 while the register tiles of A stream past it from L2. The register tile is 14x32
-// on AVX-512, 6x16 on AVX2 and 4x16 in the portable kernel. A is read in place (broadcasts
-// from its rows), except for row strides that alias in L1, which are copied per block.
+// One driver serves every element type (gemm_driver.h: blocking, the task grid over the global
+// pool, the staging of A, K blocks), a template over kernel traits: fp32 here
+// (gemm_fp32_traits.h), bf16 in gemm_bf16.h. Around it:
+//   gemm_epilogue.h        how the epilogue below is spread over the K blocks (written once)
+//   gemm_tile.h            the tile interface of the microkernels
+//   gemm_pack.cpp          fp32 packing; gemm_bf16_pack.cpp the bf16 one
+//   gemm_portable_kernels  the plain C++ microkernels; x86/ the AVX2 and AVX-512 ones
+// The output is cut into (M-block x N-block) tasks; inside a task K is cut into blocks of about
+// 256 so one B panel slice (kc x 32) stays in L1 while the register tiles of A stream past it
+// from L2. The register tile is 14x32 on AVX-512, 6x16 on AVX2 and 4x16 in the portable kernel.
+// A is read in place (broadcasts from its rows), except for row strides that alias in L1, which
+// are copied per block.
 #pragma once
 
 #include <cstddef>
@@ -95,6 +102,7 @@ PackedMatrix pack_weights_kn(const float* b, int64_t K, int64_t N, int64_t ldb);
 
 // C[M,N] (row stride ldc) = A[M,K] (row stride lda) * B, then the epilogue.
 // Threads over global_pool(): the output is split into tiles (over N when M is small).
+// (A graph calls these through a GemmKernelSet, kernels/conv/gemm_kernel_set.h.)
 void gemm_packed(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, float* C, int64_t ldc,
                  const GemmEpilogue& ep = {});
 

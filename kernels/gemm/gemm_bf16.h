@@ -8,7 +8,10 @@
 // all lanes. An odd K is padded with a zero row of B and a zero column of A.
 //
 // A PackedMatrix converted with convert_to_bf16 is dispatched here by gemm_packed* (gemm.h), so
-// the layers that call them need no change. Without AVX512_BF16 at run time (the ISA limit
+// the layers that call them need no change. The products run in gemm.h's driver
+// (gemm_driver.h) with the bf16 kernel traits (gemm_bf16_traits.h: each task converts its A
+// rows to bf16 pairs; the AVX-512 tile is shared with fp32, x86/gemm_tile_avx512.h); packing
+// and rounding are in gemm_bf16_pack.cpp. Without AVX512_BF16 at run time (the ISA limit
 // lowered after loading) a portable kernel computes the same bf16 products in fp32, slowly.
 #pragma once
 
