@@ -20,10 +20,12 @@ Percentiles percentiles(std::vector<double> v) {
 }
 
 FrameTimings time_frames(const std::shared_ptr<const ExotWeights>& weights, const std::vector<Image>& frames,
-                         const Box& init, int count, bool odin, bool time_template) {
+                         const Box& init, int count, bool odin, bool time_template,
+                         const GemmKernelSet* gemm_kernels) {
     FrameTimings t;
     TrackerOptions opt;
     opt.odin = odin;
+    opt.gemm_kernels = gemm_kernels;
     ExotTracker tracker(weights, opt);
     tracker.initialize(frames[0], init);
     const int warm = 3;
@@ -76,7 +78,7 @@ FrameBench run_frame_bench(const FrameBenchSettings& s, const std::vector<Image>
         if (s.precision != Precision::Fp32) weights = ExotWeights::load(s.weights_path);
         ScopedOpenBlasBaseline baseline(s.threads);
         b.baseline_note = baseline.description();
-        b.baseline = time_frames(weights, frames, init, s.count, true, true);
+        b.baseline = time_frames(weights, frames, init, s.count, true, true, &baseline.kernels());
     }
     b.have_baseline = !b.baseline.frame_ms.empty() && b.baseline.nodes.size() == b.exit_aware.nodes.size();
     for (size_t i = 0; i < b.no_odin.frame_ms.size(); ++i)

@@ -32,8 +32,11 @@ struct FrameTimings {
 
 // Tracks `count` frames from frames[1..] (cycled), initialised on frames[0] at `init`; with
 // `time_template` also times the template update on its own, max(5, count / 4) times.
+// gemm_kernels: null for ours, else the set the network's GEMM and convolution nodes call
+// (the OpenBLAS baseline's, bench/openblas_baseline.h).
 FrameTimings time_frames(const std::shared_ptr<const ExotWeights>& weights, const std::vector<Image>& frames,
-                         const Box& init, int count, bool odin, bool time_template);
+                         const Box& init, int count, bool odin, bool time_template,
+                         const GemmKernelSet* gemm_kernels = nullptr);
 
 // GFLOP/s of the register-only loops (bench/fma_peak.h) on `threads` threads, and the one the
 // figures are taken against: the active ISA's FMA peak, or vdpbf16ps's with bf16.
