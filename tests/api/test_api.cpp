@@ -24,12 +24,12 @@ namespace {
 constexpr int kFrames = 8;
 const api::Box kInit{32, 102, 56, 56};  // data/demo_clip/init.txt
 
-std::string tiny() { return exot_test::testdata_dir() + "/tiny.exot"; }
+std::string tiny() { return exot_test::tiny_weights_path(); }
 
 const std::vector<api::Image>& clip() {
     static const std::vector<api::Image> frames = [] {
         std::vector<api::Image> v;
-        const auto paths = exot::list_frames(std::string(EXOT_SOURCE_DIR) + "/data/demo_clip");
+        const auto paths = exot::list_frames(exot_test::demo_clip_dir());
         for (int i = 0; i < kFrames; ++i) v.push_back(api::load_image(paths[size_t(i)]));
         return v;
     }();

@@ -13,6 +13,7 @@
 #include "engine/thread_pool.h"
 #include "kernels/conv/conv2d.h"
 #include "kernels/gemm/gemm_substitute.h"
+#include "tests/support/kernel_checks.h"
 #include "tests/support/test_support.h"
 #include "tracker/core/exot_tracker.h"
 #include "tracker/io/image_codec.h"
@@ -26,13 +27,8 @@ using exot_test::random_vec;
 // Both results against each other, relative to their scale and the reduction length.
 void expect_close(const std::vector<float>& got, const std::vector<float>& ref, int64_t reduction,
                   const std::string& what) {
-    REQUIRE(got.size() == ref.size());
-    const double scale = std::max(1.0, exot_test::max_abs(ref.data(), ref.size()));
-    const double diff = exot_test::max_abs_diff(got.data(), ref.data(), ref.size());
-    const double tol = 1e-5 * std::sqrt(static_cast<double>(reduction)) * scale;
-    INFO(what << " max diff " << diff << " tol " << tol);
-    CHECK(diff <= tol);
-    for (float v : got) REQUIRE(std::isfinite(v));
+    exot_test::check_close_to_scale(got, ref, reduction, what);
+    REQUIRE(exot_test::all_finite(got));
 }
 
 struct PoolGuard {

@@ -7,16 +7,7 @@
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
-#define STB_IMAGE_WRITE_IMPLEMENTATION
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-#pragma GCC diagnostic ignored "-Wsign-compare"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#include <stb_image_write.h>
-#pragma GCC diagnostic pop
 #include <sys/wait.h>
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -28,25 +19,21 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/cli_runner.h"
+#include "tests/support/scratch_dir.h"
+#include "tests/support/stb_write.h"
 #include "tests/support/test_support.h"
+#include "tests/support/weights_bytes.h"
 #include "tracker/io/image_codec.h"
 #include "weights_format/weights_file.h"
 
 namespace fs = std::filesystem;
-using exot_test::read_bytes;
-using exot_test::write_bytes;
+using namespace exot_test;
+using namespace exot_test::weights_bytes;
 
 namespace {
 
-std::string work_dir() { return exot_test::testdata_dir() + "/bad_inputs_" + std::to_string(::getpid()); }
-struct Cleanup {
-    ~Cleanup() { fs::remove_all(work_dir()); }
-} cleanup;
-
-std::string tiny() { return exot_test::testdata_dir() + "/tiny.exot"; }
-std::string demo_clip() { return std::string(EXOT_SOURCE_DIR) + "/data/demo_clip"; }
-std::string q(const std::string& s) { return "'" + s + "'"; }
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+const ScratchDir scratch("bad_inputs");
 
 struct Outcome {
     int code = -1;        // exit code; -1 when killed by a signal
@@ -54,9 +41,9 @@ struct Outcome {
 };
 
 Outcome run_exot(const std::string& args) {
-    fs::create_directories(work_dir());
-    const std::string err_path = work_dir() + "/stderr.txt";
-    const std::string cmd = q(exot_test::exot_bin()) + " " + args + " >/dev/null 2>" + q(err_path);
+    fs::create_directories(scratch.path());
+    const std::string err_path = scratch.path() + "/stderr.txt";
+    const std::string cmd = shell_quote(exot_test::exot_bin()) + " " + args + " >/dev/null 2>" + shell_quote(err_path);
     const int st = std::system(cmd.c_str());
     Outcome o;
     // sh reports a child killed by signal N as exit status 128 + N.
@@ -80,27 +67,11 @@ Outcome expect_failure(const std::string& args, int code, const std::string& par
 }
 
 std::string track_args(const std::string& weights, const std::string& frames, const std::string& init = "32,102,56,56") {
-    return "track --weights " + q(weights) + " --frames " + q(frames) + " --init " + q(init) +
-           " --threads 1 --quiet --out " + q(work_dir() + "/results.tsv");
+    return "track --weights " + shell_quote(weights) + " --frames " + shell_quote(frames) + " --init " + shell_quote(init) +
+           " --threads 1 --quiet --out " + shell_quote(scratch.path() + "/results.tsv");
 }
 
 // --- weights mutations (FORMAT.md offsets) ------------------------------------------------
-template <typename T>
-T get(const std::vector<uint8_t>& b, size_t off) {
-    T v;
-    std::memcpy(&v, b.data() + off, sizeof v);
-    return v;
-}
-template <typename T>
-void put(std::vector<uint8_t>& b, size_t off, T v) {
-    std::memcpy(b.data() + off, &v, sizeof v);
-}
-size_t table_off(const std::vector<uint8_t>& b) { return get<uint64_t>(b, 40); }
-size_t data_off(const std::vector<uint8_t>& b) { return get<uint64_t>(b, 56); }
-size_t entry(const std::vector<uint8_t>& b, size_t i) { return table_off(b) + 128 * i; }
-void fix_table_crc(std::vector<uint8_t>& b) {
-    put<uint32_t>(b, 76, exot::crc32(b.data() + table_off(b), get<uint64_t>(b, 48) * 128));
-}
 size_t find_tensor(const std::vector<uint8_t>& b, const std::string& name) {
     for (size_t i = 0; i < get<uint64_t>(b, 48); ++i)
         if (name == reinterpret_cast<const char*>(b.data() + entry(b, i))) return i;
@@ -109,8 +80,8 @@ size_t find_tensor(const std::vector<uint8_t>& b, const std::string& name) {
 }
 
 std::string write_weights(const std::string& name, const std::vector<uint8_t>& bytes) {
-    fs::create_directories(work_dir());
-    const std::string p = work_dir() + "/" + name;
+    fs::create_directories(scratch.path());
+    const std::string p = scratch.path() + "/" + name;
     write_bytes(p, bytes);
     return p;
 }
@@ -118,16 +89,10 @@ std::string write_weights(const std::string& name, const std::vector<uint8_t>& b
 // The message names the file ("FILE: ...") and contains `part`.
 void expect_bad_weights(const std::string& name, const std::vector<uint8_t>& bytes, const std::string& part) {
     const std::string p = write_weights(name, bytes);
-    CHECK(contains(expect_failure(track_args(p, demo_clip()), 1, part).err, p + ": "));
+    CHECK(contains(expect_failure(track_args(p, demo_clip_dir()), 1, part).err, p + ": "));
 }
 
 // --- frames --------------------------------------------------------------------------------
-exot::Image demo_frame(int i) {
-    char name[32];
-    std::snprintf(name, sizeof name, "/frame_%04d.png", i);
-    return exot::load_image(demo_clip() + name);
-}
-
 std::string frame_name(const std::string& dir, int i, const char* ext = "png") {
     char name[32];
     std::snprintf(name, sizeof name, "/frame_%04d.%s", i, ext);
@@ -138,18 +103,11 @@ void write_png(const std::string& path, int w, int h, int comp, const std::vecto
     REQUIRE(stbi_write_png(path.c_str(), w, h, comp, px.data(), w * comp) != 0);
 }
 
-std::string fresh_dir(const std::string& name) {
-    const std::string d = work_dir() + "/" + name;
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
-
 // The first n demo frames copied as RGB PNGs.
 std::string rgb_clip(const std::string& name, int n) {
-    const std::string d = fresh_dir(name);
+    const std::string d = scratch.fresh(name);
     for (int i = 0; i < n; ++i) {
-        const exot::Image im = demo_frame(i);
+        const exot::Image im = demo_clip_frame(i);
         write_png(frame_name(d, i), im.width, im.height, 3, im.rgb);
     }
     return d;
@@ -209,9 +167,9 @@ std::vector<std::vector<std::string>> read_results(const std::string& path) {
 }
 
 std::vector<std::vector<std::string>> track_ok(const std::string& frames, const std::string& out_name) {
-    const std::string out = work_dir() + "/" + out_name;
-    const Outcome o = run_exot("track --weights " + q(tiny()) + " --frames " + q(frames) +
-                           " --init 32,102,56,56 --threads 1 --quiet --out " + q(out));
+    const std::string out = scratch.path() + "/" + out_name;
+    const Outcome o = run_exot("track --weights " + shell_quote(tiny_weights_path()) + " --frames " + shell_quote(frames) +
+                           " --init 32,102,56,56 --threads 1 --quiet --out " + shell_quote(out));
     INFO("stderr: " << o.err);
     REQUIRE(o.code == 0);
     CHECK(o.err.empty());
@@ -221,16 +179,16 @@ std::vector<std::vector<std::string>> track_ok(const std::string& frames, const 
 }  // namespace
 
 TEST_CASE("weights: missing, empty, not a file") {
-    REQUIRE(exot_test::file_exists(tiny()));
-    expect_failure(track_args(work_dir() + "/none.exot", demo_clip()), 1, "none.exot: cannot open: No such file");
+    REQUIRE(exot_test::file_exists(tiny_weights_path()));
+    expect_failure(track_args(scratch.path() + "/none.exot", demo_clip_dir()), 1, "none.exot: cannot open: No such file");
     expect_bad_weights("empty.exot", {}, "file is empty");
-    fs::create_directories(work_dir() + "/dir.exot");
-    expect_failure(track_args(work_dir() + "/dir.exot", demo_clip()), 1, "dir.exot: not a regular file");
-    expect_failure("info " + q(work_dir() + "/none.exot"), 1, "cannot open");
+    fs::create_directories(scratch.path() + "/dir.exot");
+    expect_failure(track_args(scratch.path() + "/dir.exot", demo_clip_dir()), 1, "dir.exot: not a regular file");
+    expect_failure("info " + shell_quote(scratch.path() + "/none.exot"), 1, "cannot open");
 }
 
 TEST_CASE("weights: truncated at many points") {
-    const std::vector<uint8_t> good = read_bytes(tiny());
+    const std::vector<uint8_t> good = read_bytes(tiny_weights_path());
     // Through the binary at the section boundaries and a spread of points (each run starts a
     // process, so not at every byte) ...
     const std::vector<size_t> cuts = {1, 64, 127, 128, table_off(good) + 128 * 3 + 17, data_off(good),
@@ -257,7 +215,7 @@ TEST_CASE("weights: truncated at many points") {
         std::vector<uint8_t> b(good.begin(), good.begin() + static_cast<long>(cut));
         put<uint64_t>(b, 16, cut);
         const std::string p = write_weights("cut_fixed.exot", b);
-        const Outcome o = run_exot(track_args(p, demo_clip()));
+        const Outcome o = run_exot(track_args(p, demo_clip_dir()));
         INFO("cut " << cut << ": " << o.err);
         CHECK(o.code == 1);
         CHECK(o.err.find('\n') == o.err.size() - 1);
@@ -266,44 +224,44 @@ TEST_CASE("weights: truncated at many points") {
 }
 
 TEST_CASE("weights: wrong magic, version, header size") {
-    std::vector<uint8_t> b = read_bytes(tiny());
+    std::vector<uint8_t> b = read_bytes(tiny_weights_path());
     b[3] = 'X';
     expect_bad_weights("magic.exot", b, "bad magic: not an .exot weights file");
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     put<uint32_t>(b, 8, 2);
     expect_bad_weights("version.exot", b, "unsupported version 2 (this reader knows version 1)");
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     put<uint32_t>(b, 12, 64);
     expect_bad_weights("hsize.exot", b, "bad header size 64");
     // Not a weights file at all: a PNG.
-    expect_bad_weights("png.exot", read_bytes(demo_clip() + "/frame_0000.png"), "bad magic");
+    expect_bad_weights("png.exot", read_bytes(demo_clip_dir() + "/frame_0000.png"), "bad magic");
 }
 
 TEST_CASE("weights: offsets past the end") {
-    std::vector<uint8_t> b = read_bytes(tiny());
+    std::vector<uint8_t> b = read_bytes(tiny_weights_path());
     put<uint64_t>(b, 24, b.size());  // config offset at the end of the file
     expect_bad_weights("cfg_off.exot", b, "config section");
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     put<uint64_t>(b, 40, ~uint64_t(0) - 100);  // table offset wrapping around
     expect_bad_weights("tab_off.exot", b, "tensor table");
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     put<uint64_t>(b, 64, b.size());  // data size beyond the file
     expect_bad_weights("data_size.exot", b, "data section");
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     put<uint64_t>(b, 56, data_off(b) + 1);  // misaligned data section
     expect_bad_weights("data_align.exot", b, "not 64-byte aligned");
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     put<uint64_t>(b, entry(b, 4) + 104, get<uint64_t>(b, 64) + 64);  // tensor beyond the data section
     fix_table_crc(b);
     expect_bad_weights("tensor_off.exot", b, "past the end of the data section");
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     put<uint64_t>(b, entry(b, 4) + 104, get<uint64_t>(b, entry(b, 3) + 104));  // two tensors share bytes
     fix_table_crc(b);
     expect_bad_weights("overlap.exot", b, "overlap");
 }
 
 TEST_CASE("weights: shapes inconsistent with the config") {
-    std::vector<uint8_t> b = read_bytes(tiny());
+    std::vector<uint8_t> b = read_bytes(tiny_weights_path());
     const size_t i = find_tensor(b, "bottleneck.bias");
     put<uint32_t>(b, entry(b, i) + 84, 2);  // [32] -> [16,2]: same bytes
     put<uint32_t>(b, entry(b, i) + 88, 16);
@@ -311,12 +269,12 @@ TEST_CASE("weights: shapes inconsistent with the config") {
     fix_table_crc(b);
     expect_bad_weights("shape.exot", b, "tensor 'bottleneck.bias' has shape [16,2], the config implies [32]");
     // A tensor renamed: the config's tensor is missing.
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     b[entry(b, i) + 0] = 'X';
     fix_table_crc(b);
     expect_bad_weights("renamed.exot", b, "'bottleneck.bias'");
     // The config changed so it no longer fits the tensors.
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     const size_t cfg_off = get<uint64_t>(b, 24), cfg_size = get<uint64_t>(b, 32);
     std::string text(reinterpret_cast<const char*>(b.data() + cfg_off), cfg_size);
     const size_t p = text.find("hidden_dim = 32");
@@ -328,20 +286,20 @@ TEST_CASE("weights: shapes inconsistent with the config") {
 }
 
 TEST_CASE("weights: checksum mismatches") {
-    std::vector<uint8_t> b = read_bytes(tiny());
+    std::vector<uint8_t> b = read_bytes(tiny_weights_path());
     b[data_off(b) + get<uint64_t>(b, entry(b, 7) + 104)] ^= 0x40;
     expect_bad_weights("data_crc.exot", b, "checksum mismatch (corrupt data)");
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     b[entry(b, 1) + 100] ^= 1;
     expect_bad_weights("table_crc.exot", b, "tensor table checksum mismatch");
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     b[get<uint64_t>(b, 24) + 5] ^= 1;
     expect_bad_weights("config_crc.exot", b, "config checksum mismatch");
 }
 
 TEST_CASE("weights: NaN and Inf values") {
     for (float bad : {std::numeric_limits<float>::quiet_NaN(), -std::numeric_limits<float>::infinity()}) {
-        std::vector<uint8_t> b = read_bytes(tiny());
+        std::vector<uint8_t> b = read_bytes(tiny_weights_path());
         const size_t e = entry(b, find_tensor(b, "transformer.encoder.layers.0.linear1.weight"));
         const size_t off = data_off(b) + get<uint64_t>(b, e + 104);
         put<float>(b, off + 4 * 33, bad);
@@ -353,7 +311,7 @@ TEST_CASE("weights: NaN and Inf values") {
 }
 
 TEST_CASE("init box") {
-    const std::string w = tiny(), f = demo_clip();
+    const std::string w = tiny_weights_path(), f = demo_clip_dir();
     expect_failure(track_args(w, f, ""), 2, "--init needs 4 numbers x,y,w,h, got ''");
     expect_failure(track_args(w, f, "1,2,3"), 2, "--init needs 4 numbers");
     expect_failure(track_args(w, f, "1,2,3,4,5"), 2, "--init needs 4 numbers");
@@ -372,17 +330,17 @@ TEST_CASE("init box") {
     expect_failure(track_args(w, f, "0,0,1e6,1e6"), 1, "larger than 131072");
     // No --init and no init.txt beside the frames: usage; a garbled init.txt: the file is named.
     const std::string d = rgb_clip("no_init", 2);
-    expect_failure("track --weights " + q(w) + " --frames " + q(d) + " --out " + q(work_dir() + "/r.tsv"), 2,
+    expect_failure("track --weights " + shell_quote(w) + " --frames " + shell_quote(d) + " --out " + shell_quote(scratch.path() + "/r.tsv"), 2,
                    "--init x,y,w,h is required");
     std::ofstream(d + "/init.txt") << "1,2,three,4\n";
-    expect_failure("track --weights " + q(w) + " --frames " + q(d) + " --out " + q(work_dir() + "/r.tsv"), 2,
+    expect_failure("track --weights " + shell_quote(w) + " --frames " + shell_quote(d) + " --out " + shell_quote(scratch.path() + "/r.tsv"), 2,
                    "init.txt must be a finite number, got 'three'");
 }
 
 TEST_CASE("frames: missing, empty, unreadable") {
-    const std::string w = tiny();
-    CHECK(contains(expect_failure(track_args(w, work_dir() + "/nowhere"), 1, "nowhere: ").err, "no such folder"));
-    const std::string empty = fresh_dir("empty");
+    const std::string w = tiny_weights_path();
+    CHECK(contains(expect_failure(track_args(w, scratch.path() + "/nowhere"), 1, "nowhere: ").err, "no such folder"));
+    const std::string empty = scratch.fresh("empty");
     expect_failure(track_args(w, empty), 1, "no PNG or JPEG frames in folder");
     std::ofstream(empty + "/notes.txt") << "not a frame\n";
     fs::create_directories(empty + "/sub.png");  // a folder with a frame's name is skipped
@@ -430,15 +388,15 @@ TEST_CASE("frames: missing, empty, unreadable") {
 }
 
 TEST_CASE("frames: a file that is neither a folder nor a video") {
-    expect_failure(track_args(tiny(), tiny()), 1, "tiny.exot: ");
+    expect_failure(track_args(tiny_weights_path(), tiny_weights_path()), 1, "tiny.exot: ");
 }
 
 TEST_CASE("frames: size changing mid-sequence is accepted, the box stays inside each frame") {
-    const std::string d = fresh_dir("resized");
+    const std::string d = scratch.fresh("resized");
     const int sizes[][2] = {{320, 240}, {320, 240}, {200, 300}, {40, 30}, {640, 480}, {12, 11}, {1, 1}, {320, 240}};
     const int n = int(sizeof sizes / sizeof sizes[0]);
     for (int i = 0; i < n; ++i) {
-        const exot::Image src = demo_frame(i);
+        const exot::Image src = demo_clip_frame(i);
         const int W = sizes[i][0], H = sizes[i][1];
         std::vector<uint8_t> px(size_t(W) * H * 3);
         for (int y = 0; y < H; ++y)  // nearest-neighbour rescale of the demo frame
@@ -473,12 +431,12 @@ TEST_CASE("frames: size changing mid-sequence is accepted, the box stays inside 
 TEST_CASE("frames: grayscale, RGBA, 16-bit, JPEG and BMP work") {
     const int n = 5;
     // Grayscale frames track exactly like RGB frames with R = G = B.
-    const std::string gray = fresh_dir("gray"), gray_rgb = fresh_dir("gray_rgb");
+    const std::string gray = scratch.fresh("gray"), gray_rgb = scratch.fresh("gray_rgb");
     // RGBA frames (random alpha, which is dropped, not blended) exactly like their RGB.
-    const std::string rgba = fresh_dir("rgba"), rgb = fresh_dir("rgb");
-    const std::string gray16 = fresh_dir("gray16"), jpeg = fresh_dir("jpeg"), bmp = fresh_dir("bmp");
+    const std::string rgba = scratch.fresh("rgba"), rgb = scratch.fresh("rgb");
+    const std::string gray16 = scratch.fresh("gray16"), jpeg = scratch.fresh("jpeg"), bmp = scratch.fresh("bmp");
     for (int i = 0; i < n; ++i) {
-        const exot::Image im = demo_frame(i);
+        const exot::Image im = demo_clip_frame(i);
         const size_t np = size_t(im.width) * im.height;
         std::vector<uint8_t> g(np), g3(np * 3), a4(np * 4);
         std::vector<uint16_t> g16(np);
@@ -511,7 +469,7 @@ TEST_CASE("frames: grayscale, RGBA, 16-bit, JPEG and BMP work") {
 }
 
 TEST_CASE("bad option values and usage") {
-    const std::string base = track_args(tiny(), demo_clip());
+    const std::string base = track_args(tiny_weights_path(), demo_clip_dir());
     expect_failure(base + " --threads -1", 2, "--threads must be in 1..256, got -1");
     expect_failure(base + " --threads 0", 2, "--threads must be in 1..256, got 0");
     expect_failure(base + " --threads abc", 2, "--threads must be an integer, got 'abc'");
@@ -526,9 +484,9 @@ TEST_CASE("bad option values and usage") {
     expect_failure(base + " --bogus", 2, "unknown option --bogus");
     expect_failure(base + " --quiet=1", 2, "--quiet takes no value");
     expect_failure(base + " --epsilon", 2, "--epsilon needs a value");
-    expect_failure("track --frames " + q(demo_clip()) + " --out x.tsv", 2, "--weights is required");
-    expect_failure("track --weights " + q(tiny()) + " --frames " + q(demo_clip()) + " --init 32,102,56,56 --out " +
-                       q(work_dir() + "/missing_dir/r.tsv"),
+    expect_failure("track --frames " + shell_quote(demo_clip_dir()) + " --out x.tsv", 2, "--weights is required");
+    expect_failure("track --weights " + shell_quote(tiny_weights_path()) + " --frames " + shell_quote(demo_clip_dir()) + " --init 32,102,56,56 --out " +
+                       shell_quote(scratch.path() + "/missing_dir/r.tsv"),
                    1, "missing_dir/r.tsv: cannot create");
     expect_failure("frobnicate", 2, "unknown command 'frobnicate'");
     const Outcome none = run_exot("");

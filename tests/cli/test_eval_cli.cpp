@@ -6,16 +6,6 @@
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
-// stb's own code trips the project's warning flags; they stay on for everything else.
-#define STB_IMAGE_WRITE_IMPLEMENTATION
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-#pragma GCC diagnostic ignored "-Wsign-compare"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#include <stb_image_write.h>
-#pragma GCC diagnostic pop
-#include <unistd.h>
-
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -26,6 +16,10 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/cli_runner.h"
+#include "tests/support/scratch_dir.h"
+#include "tests/support/stb_write.h"
+#include "tests/support/synthetic_frames.h"
 #include "tests/support/test_support.h"
 #include "tracker/eval/box_metrics.h"
 #include "tracker/eval/dataset.h"
@@ -35,15 +29,13 @@ namespace fs = std::filesystem;
 
 namespace {
 
+using namespace exot_test;
+
 constexpr int kFrames = 12, kW = 96, kH = 72, kSide = 16;
 int object_x(int i) { return 20 + 3 * i; }
 int object_y(int i) { return 24 + (i % 4); }
 
-std::string work_dir() { return exot_test::testdata_dir() + "/eval_cli_" + std::to_string(::getpid()); }
-
-struct Cleanup {
-    ~Cleanup() { fs::remove_all(work_dir()); }
-} cleanup;
+const ScratchDir scratch("eval_cli");
 
 // A textured square moving over a noisy gradient; frames where `visible` is false show no
 // square and are annotated -1,-1,-1,-1. `skip_first_gt_line` leaves out frame 0's line, as in
@@ -54,24 +46,9 @@ void make_sequence(const std::string& dir, uint32_t seed, bool (*visible)(int), 
     uint32_t rng = seed;
     std::vector<uint8_t> px(size_t(kW) * kH * 3);
     for (int i = 0; i < kFrames; ++i) {
-        for (int y = 0; y < kH; ++y)
-            for (int x = 0; x < kW; ++x) {
-                rng = rng * 1664525u + 1013904223u;
-                uint8_t* p = &px[(size_t(y) * kW + x) * 3];
-                p[0] = uint8_t(40 + x / 2 + (rng >> 28));
-                p[1] = uint8_t(60 + y + ((rng >> 24) & 15));
-                p[2] = uint8_t(90 + ((rng >> 20) & 15));
-            }
+        draw_noisy_gradient(px, kW, kH, 2, 1, &rng);
         const bool vis = visible(i);
-        if (vis)
-            for (int y = 0; y < kSide; ++y)
-                for (int x = 0; x < kSide; ++x) {
-                    uint8_t* p = &px[(size_t(object_y(i) + y) * kW + object_x(i) + x) * 3];
-                    const bool check = ((x / 4) + (y / 4)) % 2;
-                    p[0] = check ? 250 : 200;
-                    p[1] = check ? 140 : 30;
-                    p[2] = check ? 20 : 60;
-                }
+        if (vis) draw_checker_square(px, kW, object_x(i), object_y(i), kSide, 4);
         if (!(skip_first_gt_line && i == 0)) {
             if (vis)
                 gt << object_x(i) << "," << object_y(i) << "," << kSide << "," << kSide << "\n";
@@ -88,7 +65,7 @@ bool always(int) { return true; }
 bool gap(int i) { return i < 5 || i > 7; }  // frames 5, 6, 7: the target is out of view
 
 std::string trek_root() {
-    const std::string root = work_dir() + "/trek";
+    const std::string root = scratch.path() + "/trek";
     if (!fs::exists(root)) {
         make_sequence(root + "/seqA", 11, always);
         make_sequence(root + "/seqB", 22, gap);
@@ -97,23 +74,12 @@ std::string trek_root() {
 }
 
 std::string rmot_root() {
-    const std::string root = work_dir() + "/rmot";
+    const std::string root = scratch.path() + "/rmot";
     if (!fs::exists(root)) {
         make_sequence(root + "/auto/robot1", 33, gap, true);
         make_sequence(root + "/human/person1", 44, gap);
     }
     return root;
-}
-
-std::string tiny() { return exot_test::testdata_dir() + "/tiny.exot"; }
-std::string q(const std::string& s) { return "'" + s + "'"; }
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
-
-int run(const std::string& args, std::string* out) {
-    const int rc = exot_test::run("'" + exot_test::exot_bin() + "' " + args, out);
-    INFO(args);
-    INFO(*out);
-    return rc;
 }
 
 std::string slurp(const std::string& path) {
@@ -141,15 +107,15 @@ std::string without_timing(const std::string& json) {
     return o;
 }
 
-const std::string eval_base() { return "eval --weights " + q(tiny()) + " --dataset trek150 --root " + q(trek_root()); }
+const std::string eval_base() { return "eval --weights " + shell_quote(tiny_weights_path()) + " --dataset trek150 --root " + shell_quote(trek_root()); }
 
 }  // namespace
 
 TEST_CASE("eval writes toolkit-format results and a JSON summary that matches them; --jobs 2 agrees") {
-    REQUIRE(exot_test::file_exists(tiny()));
-    const std::string out1 = work_dir() + "/out1", json1 = work_dir() + "/s1.json";
+    REQUIRE(exot_test::file_exists(tiny_weights_path()));
+    const std::string out1 = scratch.path() + "/out1", json1 = scratch.path() + "/s1.json";
     std::string log;
-    int rc = run(eval_base() + " --out " + q(out1) + " --threads 1 --json " + q(json1), &log);
+    int rc = run_exot(eval_base() + " --out " + shell_quote(out1) + " --threads 1 --json " + shell_quote(json1), &log);
     INFO(log);
     REQUIRE(rc == 0);
     CHECK(contains(log, "STARK (conf > 0.5)"));
@@ -226,8 +192,8 @@ TEST_CASE("eval writes toolkit-format results and a JSON summary that matches th
     CHECK(std::isnan(json_value(j1, "auroc", j1.find("\"seqA\": {"))));
 
     // Two child processes writing into another folder: the same files and the same summary.
-    const std::string out2 = work_dir() + "/out2", json2 = work_dir() + "/s2.json";
-    rc = run(eval_base() + " --out " + q(out2) + " --jobs 2 --threads 2 --json " + q(json2), &log);
+    const std::string out2 = scratch.path() + "/out2", json2 = scratch.path() + "/s2.json";
+    rc = run_exot(eval_base() + " --out " + shell_quote(out2) + " --jobs 2 --threads 2 --json " + shell_quote(json2), &log);
     REQUIRE(rc == 0);
     CHECK(contains(log, "(2 jobs)"));
     const std::string j2 = slurp(json2);
@@ -238,8 +204,8 @@ TEST_CASE("eval writes toolkit-format results and a JSON summary that matches th
 
     // --resume keeps complete results (no tracking) and re-runs a sequence whose files are partial.
     std::ofstream(out2 + "/seqB_scores.txt", std::ios::trunc) << "# truncated\n0.5,0,0,0,0\n";
-    const std::string json3 = work_dir() + "/s3.json";
-    rc = run(eval_base() + " --out " + q(out2) + " --threads 1 --resume --no-plots --json " + q(json3), &log);
+    const std::string json3 = scratch.path() + "/s3.json";
+    rc = run_exot(eval_base() + " --out " + shell_quote(out2) + " --threads 1 --resume --no-plots --json " + shell_quote(json3), &log);
     REQUIRE(rc == 0);
     CHECK(contains(log, "tracked 1 sequences"));
     CHECK(contains(log, "1 reused (--resume)"));
@@ -247,12 +213,12 @@ TEST_CASE("eval writes toolkit-format results and a JSON summary that matches th
 }
 
 TEST_CASE("eval --upstream-compatible counts absent frames as P_norm hits; --sequences selects") {
-    const std::string out = work_dir() + "/out_up", json = work_dir() + "/up.json";
+    const std::string out = scratch.path() + "/out_up", json = scratch.path() + "/up.json";
     std::string log;
-    const int rc = run(eval_base() + " --out " + q(out) +
+    const int rc = run_exot(eval_base() + " --out " + shell_quote(out) +
                            " --threads 1 --sequences seqB --no-plots --upstream-compatible"
                            " --json " +
-                           q(json),
+                           shell_quote(json),
                        &log);
     REQUIRE(rc == 0);
     CHECK(contains(log, "upstream-compatible computations"));
@@ -271,10 +237,10 @@ TEST_CASE("eval --upstream-compatible counts absent frames as P_norm hits; --seq
 }
 
 TEST_CASE("eval --dataset rmot evaluates the auto and human splits") {
-    const std::string out = work_dir() + "/out_rmot", json = work_dir() + "/rmot.json";
+    const std::string out = scratch.path() + "/out_rmot", json = scratch.path() + "/rmot.json";
     std::string log;
-    int rc = run("eval --weights " + q(tiny()) + " --dataset rmot --root " + q(rmot_root()) + " --out " + q(out) +
-                     " --threads 1 --no-plots --json " + q(json),
+    int rc = run_exot("eval --weights " + shell_quote(tiny_weights_path()) + " --dataset rmot --root " + shell_quote(rmot_root()) + " --out " + shell_quote(out) +
+                     " --threads 1 --no-plots --json " + shell_quote(json),
                  &log);
     REQUIRE(rc == 0);
     CHECK(contains(log, "[auto] 1 sequences"));
@@ -293,8 +259,8 @@ TEST_CASE("eval --dataset rmot evaluates the auto and human splits") {
     CHECK(slurp(out + "/auto/robot1.txt").substr(0, 32) == "23.0000,25.0000,16.0000,16.0000\n");
 
     // One split alone, by its folder.
-    rc = run("eval --weights " + q(tiny()) + " --dataset rmot --root " + q(rmot_root() + "/auto") + " --out " +
-                 q(out + "/only") + " --threads 1 --no-plots",
+    rc = run_exot("eval --weights " + shell_quote(tiny_weights_path()) + " --dataset rmot --root " + shell_quote(rmot_root() + "/auto") + " --out " +
+                 shell_quote(out + "/only") + " --threads 1 --no-plots",
              &log);
     REQUIRE(rc == 0);
     CHECK(exot_test::file_exists(out + "/only/robot1.txt"));
@@ -304,20 +270,20 @@ TEST_CASE("eval --dataset rmot evaluates the auto and human splits") {
 // (Each start of the binary costs about a second on a loaded machine, so only a few.)
 TEST_CASE("eval rejects bad usage with exit code 2") {
     std::string out;
-    const std::string w = " --weights " + q(tiny()), o = " --out " + q(work_dir() + "/bad");
-    const std::string ok = "eval" + w + " --dataset trek150 --root " + q(trek_root()) + o;
-    CHECK(run("eval", &out) == 2);
-    CHECK(run("eval --dataset trek150 --root " + q(trek_root()) + o, &out) == 2);
+    const std::string w = " --weights " + shell_quote(tiny_weights_path()), o = " --out " + shell_quote(scratch.path() + "/bad");
+    const std::string ok = "eval" + w + " --dataset trek150 --root " + shell_quote(trek_root()) + o;
+    CHECK(run_exot("eval", &out) == 2);
+    CHECK(run_exot("eval --dataset trek150 --root " + shell_quote(trek_root()) + o, &out) == 2);
     CHECK(contains(out, "--weights is required"));
-    CHECK(run("eval" + w + " --dataset otb --root " + q(trek_root()) + o, &out) == 2);
+    CHECK(run_exot("eval" + w + " --dataset otb --root " + shell_quote(trek_root()) + o, &out) == 2);
     CHECK(contains(out, "unknown dataset 'otb'"));
-    CHECK(run("eval" + w + " --dataset trek150" + o, &out) == 2);
-    CHECK(run(ok + " --jobs 0", &out) == 2);
-    CHECK(run(ok + " --sequences nosuch", &out) == 2);
+    CHECK(run_exot("eval" + w + " --dataset trek150" + o, &out) == 2);
+    CHECK(run_exot(ok + " --jobs 0", &out) == 2);
+    CHECK(run_exot(ok + " --sequences nosuch", &out) == 2);
     CHECK(contains(out, "no sequence named 'nosuch'"));
-    CHECK(run(ok + " --bogus", &out) == 2);
-    CHECK(run("eval" + w + " --dataset trek150 --root " + q(work_dir() + "/missing") + o, &out) == 1);
+    CHECK(run_exot(ok + " --bogus", &out) == 2);
+    CHECK(run_exot("eval" + w + " --dataset trek150 --root " + shell_quote(scratch.path() + "/missing") + o, &out) == 1);
     CHECK(contains(out, "folder not found"));
-    CHECK(run("eval --help", &out) == 0);
+    CHECK(run_exot("eval --help", &out) == 0);
     CHECK(contains(out, "--upstream-compatible"));
 }

@@ -4,8 +4,6 @@
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
-#include <unistd.h>
-
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -18,6 +16,8 @@
 #endif
 
 #include "engine/cpu_features.h"
+#include "tests/support/cli_runner.h"
+#include "tests/support/scratch_dir.h"
 #include "tests/support/test_support.h"
 #include "tracker/io/frame_folder.h"
 #include "tracker/io/image_codec.h"
@@ -26,25 +26,19 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// By value: a function-local static would be destroyed before the static Cleanup runs.
-std::string work_dir() { return exot_test::testdata_dir() + "/track_cli_" + std::to_string(::getpid()); }
+using namespace exot_test;
 
-struct Cleanup {
-    ~Cleanup() { fs::remove_all(work_dir()); }
-} cleanup;
+const ScratchDir scratch("track_cli");
 
-std::string q(const std::string& s) { return "'" + s + "'"; }
-std::string clip() { return std::string(EXOT_SOURCE_DIR) + "/data/demo_clip"; }
-std::string tiny() { return exot_test::testdata_dir() + "/tiny.exot"; }
 std::string track_cmd(const std::string& args) {
-    return q(exot_test::exot_bin()) + " track --weights " + q(tiny()) + " --threads 1 " + args;
+    return shell_quote(exot_test::exot_bin()) + " track --weights " + shell_quote(tiny_weights_path()) + " --threads 1 " + args;
 }
 
 // Runs `cmd` with stdout and stderr kept apart.
 int run_split(const std::string& cmd, std::string* out, std::string* err) {
-    fs::create_directories(work_dir());
-    const std::string err_file = work_dir() + "/stderr.txt";
-    const int rc = exot_test::run("(" + cmd + " 2>" + q(err_file) + ")", out);
+    fs::create_directories(scratch.path());
+    const std::string err_file = scratch.path() + "/stderr.txt";
+    const int rc = exot_test::run("(" + cmd + " 2>" + shell_quote(err_file) + ")", out);
     std::ifstream f(err_file);
     std::stringstream ss;
     ss << f.rdbuf();
@@ -59,15 +53,13 @@ std::vector<std::string> lines(const std::string& s) {
     return v;
 }
 
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
-
 }  // namespace
 
 TEST_CASE("--jsonl prints only JSON lines, one per frame, matching results.tsv") {
-    REQUIRE(exot_test::file_exists(tiny()));
-    const std::string tsv = work_dir() + "/jsonl.tsv";
+    REQUIRE(exot_test::file_exists(tiny_weights_path()));
+    const std::string tsv = scratch.path() + "/jsonl.tsv";
     std::string out, err;
-    const int rc = run_split(track_cmd("--frames " + q(clip()) + " --max-frames 12 --jsonl --out " + q(tsv)), &out, &err);
+    const int rc = run_split(track_cmd("--frames " + shell_quote(demo_clip_dir()) + " --max-frames 12 --jsonl --out " + shell_quote(tsv)), &out, &err);
     INFO(err);
     REQUIRE(rc == 0);
     const std::vector<std::string> js = lines(out);
@@ -80,7 +72,7 @@ TEST_CASE("--jsonl prints only JSON lines, one per frame, matching results.tsv")
     CHECK(contains(err, "source: folder"));
 
     // A real JSON parser checks every line and compares with the table, column by column.
-    const std::string check = work_dir() + "/check_jsonl.py";
+    const std::string check = scratch.path() + "/check_jsonl.py";
     std::ofstream(check) << R"(import json, sys
 rows = [l.rstrip('\n').split('\t') for l in open(sys.argv[2])]
 head, rows = rows[0], rows[1:]
@@ -103,19 +95,19 @@ for i, (o, r) in enumerate(zip(objs, rows)):
     assert abs(o['center_offset_y'] - (b['y'] + b['h'] / 2 - 120)) < 1e-9
 print('ok', len(objs))
 )";
-    fs::create_directories(work_dir());
-    std::ofstream(work_dir() + "/jsonl.txt") << out;
+    fs::create_directories(scratch.path());
+    std::ofstream(scratch.path() + "/jsonl.txt") << out;
     std::string py;
-    const int prc = exot_test::run(q(EXOT_PYTHON) + " " + q(check) + " " + q(work_dir() + "/jsonl.txt") + " " + q(tsv), &py);
+    const int prc = exot_test::run(shell_quote(EXOT_PYTHON) + " " + shell_quote(check) + " " + shell_quote(scratch.path() + "/jsonl.txt") + " " + shell_quote(tsv), &py);
     INFO(py);
     CHECK(prc == 0);
     CHECK(contains(py, "ok 12"));
 }
 
 TEST_CASE("--visualize writes annotated PNG frames and the exit plot with ground truth") {
-    const std::string vis = work_dir() + "/vis";
+    const std::string vis = scratch.path() + "/vis";
     std::string out, err;
-    const int rc = run_split(track_cmd("--frames " + q(clip()) + " --max-frames 6 --visualize " + q(vis) + " --quiet"), &out, &err);
+    const int rc = run_split(track_cmd("--frames " + shell_quote(demo_clip_dir()) + " --max-frames 6 --visualize " + shell_quote(vis) + " --quiet"), &out, &err);
     INFO(out << err);
     REQUIRE(rc == 0);
     CHECK(contains(out, "exit plot " + vis + "/exit_plot.png"));
@@ -141,9 +133,9 @@ TEST_CASE("--visualize writes annotated PNG frames and the exit plot with ground
 
 #if EXOT_TEST_VIDEOIO
 TEST_CASE("a video file as input, and --visualize to a video") {
-    fs::create_directories(work_dir());
-    const std::string video = work_dir() + "/clip.avi";
-    const std::vector<std::string> frames = exot::list_frames(clip());
+    fs::create_directories(scratch.path());
+    const std::string video = scratch.path() + "/clip.avi";
+    const std::vector<std::string> frames = exot::list_frames(demo_clip_dir());
     {
         cv::VideoWriter vw(video, cv::CAP_OPENCV_MJPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 20, cv::Size(320, 240), true);
         REQUIRE(vw.isOpened());
@@ -156,9 +148,9 @@ TEST_CASE("a video file as input, and --visualize to a video") {
             vw.write(bgr);
         }
     }
-    const std::string annotated = work_dir() + "/annotated.mp4";
+    const std::string annotated = scratch.path() + "/annotated.mp4";
     std::string out, err;
-    int rc = run_split(track_cmd("--frames " + q(video) + " --init 32,102,56,56 --jsonl --visualize " + q(annotated)), &out,
+    int rc = run_split(track_cmd("--frames " + shell_quote(video) + " --init 32,102,56,56 --jsonl --visualize " + shell_quote(annotated)), &out,
                        &err);
     INFO(err);
     REQUIRE(rc == 0);
@@ -170,25 +162,25 @@ TEST_CASE("a video file as input, and --visualize to a video") {
     int n = 0;
     for (cv::Mat m; cap.read(m);) ++n;
     CHECK(n == 8);
-    CHECK(exot_test::file_exists(work_dir() + "/annotated_exit_plot.png"));
+    CHECK(exot_test::file_exists(scratch.path() + "/annotated_exit_plot.png"));
 
     // A video has no init.txt beside it.
-    rc = run_split(track_cmd("--frames " + q(video) + " --jsonl"), &out, &err);
+    rc = run_split(track_cmd("--frames " + shell_quote(video) + " --jsonl"), &out, &err);
     CHECK(rc == 2);
     CHECK(contains(err, "--init x,y,w,h is required for a video or a camera"));
 }
 #endif
 
 TEST_CASE("a corrupt frame stops the run naming it; what came before is kept") {
-    const std::string dir = work_dir() + "/corrupt";
+    const std::string dir = scratch.path() + "/corrupt";
     fs::create_directories(dir);
-    const std::vector<std::string> frames = exot::list_frames(clip());
+    const std::vector<std::string> frames = exot::list_frames(demo_clip_dir());
     for (int i = 0; i < 3; ++i) fs::copy_file(frames[size_t(i)], dir + "/" + fs::path(frames[size_t(i)]).filename().string());
     std::ofstream(dir + "/frame_0003.png") << "truncated";
-    fs::copy_file(clip() + "/init.txt", dir + "/init.txt");
-    const std::string tsv = work_dir() + "/corrupt.tsv";
+    fs::copy_file(demo_clip_dir() + "/init.txt", dir + "/init.txt");
+    const std::string tsv = scratch.path() + "/corrupt.tsv";
     std::string out, err;
-    const int rc = run_split(track_cmd("--frames " + q(dir) + " --out " + q(tsv) + " --quiet"), &out, &err);
+    const int rc = run_split(track_cmd("--frames " + shell_quote(dir) + " --out " + shell_quote(tsv) + " --quiet"), &out, &err);
     CHECK(rc == 1);
     CHECK(contains(err, "frame_0003.png: cannot decode image"));
     std::ifstream f(tsv);
@@ -198,10 +190,10 @@ TEST_CASE("a corrupt frame stops the run naming it; what came before is kept") {
 }
 
 TEST_CASE("clear errors: empty folder, missing camera, bad usage") {
-    const std::string empty = work_dir() + "/empty";
+    const std::string empty = scratch.path() + "/empty";
     fs::create_directories(empty);
     std::string out, err;
-    CHECK(run_split(track_cmd("--frames " + q(empty) + " --init 1,1,5,5 --jsonl"), &out, &err) == 1);
+    CHECK(run_split(track_cmd("--frames " + shell_quote(empty) + " --init 1,1,5,5 --jsonl"), &out, &err) == 1);
     CHECK(contains(err, "no PNG or JPEG frames"));
     CHECK(out.empty());
 
@@ -210,27 +202,27 @@ TEST_CASE("clear errors: empty folder, missing camera, bad usage") {
     CHECK(contains(err, "/dev/video97"));
     CHECK(out.empty());
 
-    CHECK(run_split(track_cmd("--frames " + q(clip())), &out, &err) == 2);
+    CHECK(run_split(track_cmd("--frames " + shell_quote(demo_clip_dir())), &out, &err) == 2);
     CHECK(contains(err, "nothing to write"));
-    CHECK(run_split(track_cmd("--frames " + q(clip()) + " --camera 0 --jsonl"), &out, &err) == 2);
+    CHECK(run_split(track_cmd("--frames " + shell_quote(demo_clip_dir()) + " --camera 0 --jsonl"), &out, &err) == 2);
     CHECK(contains(err, "exactly one of --frames"));
     CHECK(run_split(track_cmd("--jsonl"), &out, &err) == 2);
-    CHECK(run_split(track_cmd("--frames " + q(clip()) + " --jsonl --max-frames 0"), &out, &err) == 2);
-    CHECK(run_split(track_cmd("--frames " + q(work_dir() + "/nothing_here") + " --jsonl --init 1,1,5,5"), &out, &err) == 1);
+    CHECK(run_split(track_cmd("--frames " + shell_quote(demo_clip_dir()) + " --jsonl --max-frames 0"), &out, &err) == 2);
+    CHECK(run_split(track_cmd("--frames " + shell_quote(scratch.path() + "/nothing_here") + " --jsonl --init 1,1,5,5"), &out, &err) == 1);
     CHECK(contains(err, "no such folder or video file"));
 }
 
 TEST_CASE("--precision: bf16 never falls back silently; a bad value is a usage error") {
     std::string out, err;
-    CHECK(run_split(track_cmd("--frames " + q(clip()) + " --jsonl --max-frames 2 --precision fp16"), &out, &err) == 2);
+    CHECK(run_split(track_cmd("--frames " + shell_quote(demo_clip_dir()) + " --jsonl --max-frames 2 --precision fp16"), &out, &err) == 2);
     CHECK(contains(err, "--precision must be fp32 or bf16"));
     // With the ISA limited to AVX2 the bf16 kernels are unavailable on every CPU: an error naming why.
-    CHECK(run_split("EXOT_ISA=avx2 " + track_cmd("--frames " + q(clip()) + " --jsonl --max-frames 2 --precision bf16"),
+    CHECK(run_split("EXOT_ISA=avx2 " + track_cmd("--frames " + shell_quote(demo_clip_dir()) + " --jsonl --max-frames 2 --precision bf16"),
                     &out, &err) == 1);
     CHECK(contains(err, "precision bf16 needs"));
     CHECK(out.empty());
     if (exot::bf16_available()) {
-        CHECK(run_split(track_cmd("--frames " + q(clip()) + " --jsonl --max-frames 3 --precision bf16"), &out, &err) == 0);
+        CHECK(run_split(track_cmd("--frames " + shell_quote(demo_clip_dir()) + " --jsonl --max-frames 3 --precision bf16"), &out, &err) == 0);
         CHECK(lines(out).size() == 3);
         CHECK(contains(err, "bf16"));
     } else {

@@ -25,14 +25,14 @@ using namespace exot;
 
 namespace {
 
+using exot_test::same_box;
+
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 const double kInf = std::numeric_limits<double>::infinity();
 
 std::shared_ptr<const ExotWeights> tiny() { return exot_test::tiny_weights(); }
 Image demo_frame(int i) { return exot_test::demo_clip_frame(i); }
 const Box kInit = exot_test::kDemoClipInit;
-
-bool same(const Box& a, const Box& b) { return a.x == b.x && a.y == b.y && a.w == b.w && a.h == b.h; }
 
 // clip_box's promise for a frame at least `margin` wide and high.
 void check_inside(const Box& b, int W, int H, double margin = 10) {
@@ -117,7 +117,7 @@ TEST_CASE("track_from states at the border and outside the frame stay valid") {
         const FrameResult r = t.track_from(f1, s, false);
         check_finite_outputs(r);
         check_inside(r.box, f1.width, f1.height);
-        CHECK(same(t.state(), r.box));
+        CHECK(same_box(t.state(), r.box));
     }
 }
 
@@ -190,7 +190,7 @@ TEST_CASE("invalid states are refused and leave the tracker unchanged") {
     for (const Box& bad : {Box{kNaN, 0, 10, 10}, Box{0, 0, -1, 10}, Box{0, 0, 10, kInf}, Box{0, 0, 1e6, 1e6}})
         CHECK_THROWS_AS(t.track_from(f1, bad, false), std::invalid_argument);
     CHECK_THROWS_AS(t.track(Image()), std::invalid_argument);
-    CHECK(same(t.state(), before));
+    CHECK(same_box(t.state(), before));
     CHECK(t.frame_id() == id);
     (void)r1;
 }
@@ -225,9 +225,9 @@ TEST_CASE("NaN and Inf in the network's inputs never reach the box") {
             CHECK(std::isfinite(r.score_avg));
             check_inside(r.box, f1.width, f1.height);
         } else {
-            CHECK(same(r.box, kInit));
+            CHECK(same_box(r.box, kInit));
         }
-        CHECK(same(t.state(), r.box));
+        CHECK(same_box(t.state(), r.box));
     }
 }
 
@@ -264,9 +264,9 @@ TEST_CASE("a non-finite box or confidence is flagged, the previous state kept, t
             // The poisoned frame: flagged, box = the state the crop was taken around.
             const FrameResult bad = a.track(frames[kBad]);
             CHECK(bad.non_finite);
-            CHECK(same(bad.box, prev.box));
-            CHECK(same(bad.crop_state, prev.box));
-            CHECK(same(a.state(), prev.box));
+            CHECK(same_box(bad.box, prev.box));
+            CHECK(same_box(bad.crop_state, prev.box));
+            CHECK(same_box(a.state(), prev.box));
             CHECK_FALSE(bad.template_updated);
             CHECK(bad.score_avg == prev.score_avg);  // the exit decision was not fed
             CHECK(bad.exit == prev.exit);
@@ -274,7 +274,7 @@ TEST_CASE("a non-finite box or confidence is flagged, the previous state kept, t
             for (frame = kBad + 1; frame <= 6; ++frame) {
                 const FrameResult ra = a.track(frames[frame]), rb = b.track(frames[frame]);
                 CHECK_FALSE(ra.non_finite);
-                CHECK(same(ra.box, rb.box));
+                CHECK(same_box(ra.box, rb.box));
                 CHECK(ra.conf == rb.conf);
                 CHECK(ra.score_perturbed == rb.score_perturbed);
                 CHECK(ra.score_avg == rb.score_avg);
@@ -300,10 +300,10 @@ TEST_CASE("a poisoned frame under a forced template update does not touch the te
     poison = false;
     CHECK(bad.non_finite);
     CHECK_FALSE(bad.template_updated);
-    CHECK(same(bad.box, kInit));
+    CHECK(same_box(bad.box, kInit));
     // Same template as the untouched tracker: the next frames agree bit for bit.
     const FrameResult ra = a.track_from(f2, kInit, false), rb = b.track_from(f2, kInit, false);
-    CHECK(same(ra.box, rb.box));
+    CHECK(same_box(ra.box, rb.box));
     CHECK(ra.conf == rb.conf);
     CHECK(ra.score == rb.score);
 }
@@ -365,10 +365,10 @@ TEST_CASE("finite weights whose outputs overflow: every frame flagged, the initi
         for (int i = 1; i <= 3; ++i) {
             const FrameResult r = t.track(demo_frame(i));
             CHECK(r.non_finite);
-            CHECK(same(r.box, kInit));
+            CHECK(same_box(r.box, kInit));
             CHECK_FALSE(r.exit);
             CHECK(r.score_avg == 0);  // nothing fed to the moving average
         }
-        CHECK(same(t.state(), kInit));
+        CHECK(same_box(t.state(), kInit));
     }
 }

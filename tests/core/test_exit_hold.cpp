@@ -19,6 +19,7 @@ using namespace exot;
 namespace {
 
 using exot_test::demo_clip_frame;
+using exot_test::same_box;
 using exot_test::tiny_weights;
 const Box kInit = exot_test::kDemoClipInit;
 
@@ -28,8 +29,6 @@ TrackerOptions with_hold(int hold, double threshold) {
     o.exit_threshold = threshold;
     return o;
 }
-
-bool same(const Box& a, const Box& b) { return a.x == b.x && a.y == b.y && a.w == b.w && a.h == b.h; }
 
 }  // namespace
 
@@ -42,11 +41,11 @@ TEST_CASE("exit_hold: every frame below an infinite threshold is held at the ini
         const FrameResult r = t.track(f);
         CHECK(r.held);
         CHECK_FALSE(r.template_updated);  // frame 10 would update by confidence without the hold
-        CHECK(same(r.crop_state, prev));
+        CHECK(same_box(r.crop_state, prev));
         // centred on the previous state, of the initial size (clip_box may move it inside the frame)
         const Box want = clip_box(Box{prev.x + prev.w / 2 - kInit.w / 2, prev.y + prev.h / 2 - kInit.h / 2, kInit.w, kInit.h},
                                   f.height, f.width, 10.0);
-        CHECK(same(r.box, want));
+        CHECK(same_box(r.box, want));
         prev = r.box;
     }
 }
@@ -67,7 +66,7 @@ TEST_CASE("exit_hold: with every score above the threshold, the run equals the r
             break;
         }
         CHECK_FALSE(rb.held);
-        CHECK(same(ra.box, rb.box));
+        CHECK(same_box(ra.box, rb.box));
         CHECK(ra.score_perturbed == rb.score_perturbed);
         CHECK(ra.template_updated == rb.template_updated);
     }

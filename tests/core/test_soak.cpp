@@ -47,24 +47,18 @@ using namespace exot;
 
 namespace {
 
-std::string tiny_path() { return exot_test::testdata_dir() + "/tiny.exot"; }
-
 std::vector<Image> demo_clip() {
     std::vector<Image> frames;
-    for (int i = 0; i < 40; ++i) {
-        char name[32];
-        std::snprintf(name, sizeof name, "/frame_%04d.png", i);
-        frames.push_back(load_image(std::string(EXOT_SOURCE_DIR) + "/data/demo_clip" + name));
-    }
+    for (int i = 0; i < 40; ++i) frames.push_back(exot_test::demo_clip_frame(i));
     return frames;
 }
 
-const Box kInit{32, 102, 56, 56};  // data/demo_clip/init.txt
+const Box kInit = exot_test::kDemoClipInit;
 
 // tiny.exot with other crop sizes: the config text edited in place (same length), its
 // checksum fixed.
 std::shared_ptr<const ExotWeights> tiny_with_crops(const char* search, const char* templ) {
-    std::vector<uint8_t> b = exot_test::read_bytes(tiny_path());
+    std::vector<uint8_t> b = exot_test::read_bytes(exot_test::tiny_weights_path());
     uint64_t off, size;
     std::memcpy(&off, b.data() + 24, 8);
     std::memcpy(&size, b.data() + 32, 8);
@@ -182,7 +176,7 @@ TEST_CASE("soak: 10,000 frames, flat memory, two runs bit-identical") {
 
 TEST_CASE("two trackers sharing one ExotWeights in two threads give what each gives alone") {
     const std::vector<Image> clip = demo_clip();
-    const auto w = ExotWeights::load(tiny_path());
+    const auto w = ExotWeights::load(exot_test::tiny_weights_path());
     std::vector<int> forward, backward;
     for (int i = 0; i < 40; ++i) forward.push_back(i), backward.push_back(39 - i);
     const Box init_back{270, 110, 40, 40};  // somewhere on the last frame; any box will do

@@ -3,15 +3,13 @@
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
-#include <unistd.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <functional>
 #include <stdexcept>
 #include <string>
 
+#include "tests/support/scratch_dir.h"
 #include "tests/support/test_support.h"
 #include "tracker/eval/dataset.h"
 
@@ -20,12 +18,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string fresh_dir(const std::string& name) {
-    const std::string d = exot_test::testdata_dir() + "/dataset_" + std::to_string(::getpid()) + "/" + name;
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
+using namespace exot_test;
+
+const ScratchDir scratch("dataset");
 
 void write_text(const std::string& path, const std::string& text) {
     std::ofstream f(path, std::ios::trunc);
@@ -42,21 +37,6 @@ void make_frames(const std::string& dir, int n, const char* ext = ".png") {
     }
 }
 
-std::string error_of(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const std::runtime_error& e) {
-        return e.what();
-    }
-    return "";
-}
-
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
-
-struct Cleanup {
-    ~Cleanup() { fs::remove_all(exot_test::testdata_dir() + "/dataset_" + std::to_string(::getpid())); }
-} cleanup;
-
 }  // namespace
 
 TEST_CASE("box_present: finite with positive size") {
@@ -70,7 +50,7 @@ TEST_CASE("box_present: finite with positive size") {
 }
 
 TEST_CASE("ground truth: commas, tabs and spaces; absent boxes; trailing blank lines") {
-    const std::string d = fresh_dir("gt");
+    const std::string d = scratch.fresh("gt");
     write_text(d + "/gt.txt",
                "1,2,3,4\n5\t6\t7\t8\r\n  9   10 11\t12  \n-1,-1,-1,-1\nnan,nan,nan,nan\n0,0,0,5\n1.5, 2.5, 3.5, 4.5\n\n\n");
     const std::vector<Box> b = read_ground_truth(d + "/gt.txt");
@@ -84,7 +64,7 @@ TEST_CASE("ground truth: commas, tabs and spaces; absent boxes; trailing blank l
 }
 
 TEST_CASE("ground truth: unparsable lines name the file and line") {
-    const std::string d = fresh_dir("gt_bad");
+    const std::string d = scratch.fresh("gt_bad");
     const char* bad[] = {"1,2,3\n", "1,2,3,4,5\n", "a,b,c,d\n", "1,2,3,4x\n", "1,2,3,4\n\n5,6,7,8\n"};
     const char* line[] = {":1:", ":1:", ":1:", ":1:", ":2:"};
     for (int i = 0; i < 5; ++i) {
@@ -98,7 +78,7 @@ TEST_CASE("ground truth: unparsable lines name the file and line") {
 }
 
 TEST_CASE("single folder: frames beside groundtruth.txt") {
-    const std::string d = fresh_dir("clip");
+    const std::string d = scratch.fresh("clip");
     make_frames(d, 3);
     write_text(d + "/init.txt", "1,1,5,5\n");  // other files are ignored
     write_text(d + "/groundtruth.txt", "-1,-1,-1,-1\n1,1,5,5\n2,2,5,5\n");
@@ -122,16 +102,16 @@ TEST_CASE("single folder: frames beside groundtruth.txt") {
     CHECK(contains(error_of([&] { read_sequence(d); }), "4 boxes for 3 frames"));
     // Missing folder, no ground truth, no frames.
     CHECK(contains(error_of([&] { read_sequence(d + "/nope"); }), "folder not found"));
-    const std::string empty = fresh_dir("no_gt");
+    const std::string empty = scratch.fresh("no_gt");
     make_frames(empty, 2);
     CHECK(contains(error_of([&] { read_sequence(empty); }), "no groundtruth_rect.txt or groundtruth.txt"));
-    const std::string noframes = fresh_dir("no_frames");
+    const std::string noframes = scratch.fresh("no_frames");
     write_text(noframes + "/groundtruth.txt", "1,1,5,5\n");
     CHECK(contains(error_of([&] { read_sequence(noframes); }), "no PNG or JPEG frames"));
 }
 
 TEST_CASE("TREK-150 layout: img/ and groundtruth_rect.txt, one level of grouping") {
-    const std::string root = fresh_dir("trek");
+    const std::string root = scratch.fresh("trek");
     make_frames(root + "/seqA/img", 2, ".jpg");
     write_text(root + "/seqA/groundtruth_rect.txt", "10\t10\t20\t20\n-1\t-1\t-1\t-1\n");
     write_text(root + "/seqA/frames.txt", "1\n");

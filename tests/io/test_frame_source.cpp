@@ -5,19 +5,9 @@
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
-#define STB_IMAGE_WRITE_IMPLEMENTATION
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-#pragma GCC diagnostic ignored "-Wsign-compare"
-#pragma GCC diagnostic ignored "-Wunused-parameter"
-#include <stb_image_write.h>
-#pragma GCC diagnostic pop
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstdint>
 #include <cstdlib>
-#include <functional>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -29,6 +19,8 @@
 #include <opencv2/videoio.hpp>
 #endif
 
+#include "tests/support/scratch_dir.h"
+#include "tests/support/stb_write.h"
 #include "tests/support/test_support.h"
 #include "tracker/io/frame_source.h"
 #include "tracker/io/opencv_image.h"
@@ -38,30 +30,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// By value: a function-local static would be destroyed before the static Cleanup runs.
-std::string work_dir() { return exot_test::testdata_dir() + "/frame_source_" + std::to_string(::getpid()); }
+using namespace exot_test;
 
-struct Cleanup {
-    ~Cleanup() { fs::remove_all(work_dir()); }
-} cleanup;
-
-std::string fresh_dir(const std::string& name) {
-    const std::string d = work_dir() + "/" + name;
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
-}
-
-std::string error_of(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const std::exception& e) {
-        return e.what();
-    }
-    return "";
-}
-
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+const ScratchDir scratch("frame_source");
 
 // A deterministic test pattern with `channels` channels.
 std::vector<uint8_t> pattern(int w, int h, int channels, int seed) {
@@ -77,7 +48,7 @@ std::vector<uint8_t> pattern(int w, int h, int channels, int seed) {
 }  // namespace
 
 TEST_CASE("a folder source yields its frames in name order as RGB, gray and alpha converted") {
-    const std::string dir = fresh_dir("folder");
+    const std::string dir = scratch.fresh("folder");
     const int w = 13, h = 7;  // odd sizes: no row padding assumptions
     const auto rgb = pattern(w, h, 3, 1), gray = pattern(w, h, 1, 2), rgba = pattern(w, h, 4, 3);
     REQUIRE(stbi_write_png((dir + "/b_gray.png").c_str(), w, h, 1, gray.data(), w));
@@ -116,12 +87,12 @@ TEST_CASE("a folder source yields its frames in name order as RGB, gray and alph
 }
 
 TEST_CASE("folder errors: empty folder, missing path, and a corrupt frame named when reached") {
-    const std::string empty = fresh_dir("empty");
+    const std::string empty = scratch.fresh("empty");
     std::ofstream(empty + "/readme.txt") << "no frames here";
-    CHECK(contains(error_of([&] { exot::make_frame_source(empty, -1); }), "no PNG or JPEG frames"));
-    CHECK(contains(error_of([&] { exot::make_frame_source(work_dir() + "/missing", -1); }), "no such folder"));
+    CHECK(contains(error_of<std::exception>([&] { exot::make_frame_source(empty, -1); }), "no PNG or JPEG frames"));
+    CHECK(contains(error_of<std::exception>([&] { exot::make_frame_source(scratch.path() + "/missing", -1); }), "no such folder"));
 
-    const std::string dir = fresh_dir("corrupt");
+    const std::string dir = scratch.fresh("corrupt");
     const auto rgb = pattern(8, 8, 3, 4);
     REQUIRE(stbi_write_png((dir + "/f0.png").c_str(), 8, 8, 3, rgb.data(), 24));
     std::ofstream(dir + "/f1.png") << "this is not a PNG file";
@@ -129,20 +100,20 @@ TEST_CASE("folder errors: empty folder, missing path, and a corrupt frame named 
     auto src = exot::make_frame_source(dir, -1);
     exot::Image im;
     REQUIRE(src->next(im, nullptr));
-    const std::string err = error_of([&] { src->next(im, nullptr); });
+    const std::string err = error_of<std::exception>([&] { src->next(im, nullptr); });
     CHECK(contains(err, "f1.png"));
     CHECK(contains(err, "cannot decode"));
 }
 
 TEST_CASE("source selection: neither or both given, bad camera index") {
     CHECK_THROWS_AS(exot::make_frame_source("", -1), std::invalid_argument);
-    CHECK_THROWS_AS(exot::make_frame_source(work_dir(), 0), std::invalid_argument);
+    CHECK_THROWS_AS(exot::make_frame_source(scratch.path(), 0), std::invalid_argument);
     CHECK_THROWS_AS(exot::open_camera_source(-1), std::invalid_argument);
-    const std::string cam = error_of([] { exot::make_frame_source("", 99); });
+    const std::string cam = error_of<std::exception>([] { exot::make_frame_source("", 99); });
     CHECK(contains(cam, "camera 99"));
     CHECK(contains(cam, "/dev/video99"));
     // The static build's V4L2 reader is compiled in both builds.
-    const std::string v4l2 = error_of([] { exot::open_v4l2_camera(99); });
+    const std::string v4l2 = error_of<std::exception>([] { exot::open_v4l2_camera(99); });
     CHECK(contains(v4l2, "camera 99: cannot open /dev/video99: no such device"));
     CHECK_THROWS_AS(exot::open_v4l2_camera(-2), std::invalid_argument);
 }
@@ -188,7 +159,7 @@ TEST_CASE("OpenCV frames convert to RGB: BGR, gray, BGRA, 16-bit, padded rows") 
 #if EXOT_TEST_VIDEOIO
 TEST_CASE("a video file written with OpenCV reads back as RGB frames in order") {
     REQUIRE(exot::video_files_supported());
-    const std::string dir = fresh_dir("video");
+    const std::string dir = scratch.fresh("video");
     const int w = 64, h = 48, n = 6;
     const std::string path = dir + "/clip.avi";
     {
@@ -226,7 +197,7 @@ TEST_CASE("a video file written with OpenCV reads back as RGB frames in order") 
 }
 
 TEST_CASE("a grayscale video reads back as RGB with equal channels") {
-    const std::string dir = fresh_dir("video_gray");
+    const std::string dir = scratch.fresh("video_gray");
     const std::string path = dir + "/gray.avi";
     {
         cv::VideoWriter vw(path, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10, cv::Size(32, 32), false);
@@ -246,27 +217,27 @@ TEST_CASE("a grayscale video reads back as RGB with equal channels") {
 }
 
 TEST_CASE("empty and junk video files are clear errors naming the file") {
-    const std::string dir = fresh_dir("video_bad");
+    const std::string dir = scratch.fresh("video_bad");
     std::ofstream(dir + "/zero.mp4");
-    CHECK(contains(error_of([&] { exot::make_frame_source(dir + "/zero.mp4", -1); }), "zero.mp4: video file is empty"));
+    CHECK(contains(error_of<std::exception>([&] { exot::make_frame_source(dir + "/zero.mp4", -1); }), "zero.mp4: video file is empty"));
     std::ofstream(dir + "/junk.mp4") << "definitely not a video container, just text";
-    const std::string junk = error_of([&] { exot::make_frame_source(dir + "/junk.mp4", -1); });
+    const std::string junk = error_of<std::exception>([&] { exot::make_frame_source(dir + "/junk.mp4", -1); });
     CHECK(contains(junk, "junk.mp4"));
     CHECK_FALSE(junk.empty());
     {
         cv::VideoWriter vw(dir + "/none.avi", cv::CAP_OPENCV_MJPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10, cv::Size(16, 16), true);
         REQUIRE(vw.isOpened());
     }  // closed without a single frame
-    const std::string none = error_of([&] { exot::make_frame_source(dir + "/none.avi", -1); });
+    const std::string none = error_of<std::exception>([&] { exot::make_frame_source(dir + "/none.avi", -1); });
     CHECK(contains(none, "none.avi"));
     CHECK_FALSE(none.empty());
 }
 #else
 TEST_CASE("without OpenCV videoio a video file is a clear error") {
     CHECK_FALSE(exot::video_files_supported());
-    const std::string dir = fresh_dir("video_static");
+    const std::string dir = scratch.fresh("video_static");
     std::ofstream(dir + "/clip.mp4") << "x";
-    CHECK(contains(error_of([&] { exot::make_frame_source(dir + "/clip.mp4", -1); }),
+    CHECK(contains(error_of<std::exception>([&] { exot::make_frame_source(dir + "/clip.mp4", -1); }),
                    "video files need the dynamic build (OpenCV videoio)"));
 }
 #endif

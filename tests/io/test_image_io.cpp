@@ -10,21 +10,13 @@
 #include <string>
 #include <vector>
 
-#define STB_IMAGE_WRITE_IMPLEMENTATION
-#if defined(__GNUC__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
-#endif
-#include <stb_image_write.h>
-#if defined(__GNUC__)
-#pragma GCC diagnostic pop
-#endif
-
+#include "tests/support/stb_write.h"
 #include "tests/support/test_support.h"
 #include "tracker/io/frame_folder.h"
 #include "tracker/io/image_codec.h"
 
 using namespace exot;
+using exot_test::error_of;
 namespace fs = std::filesystem;
 
 namespace {
@@ -47,16 +39,6 @@ std::vector<uint8_t> random_pixels(size_t n, uint32_t seed) {
     std::vector<uint8_t> v(n);
     for (auto& b : v) b = static_cast<uint8_t>(rng() & 0xff);
     return v;
-}
-
-template <typename F>
-std::string error_of(F&& f) {
-    try {
-        f();
-    } catch (const std::runtime_error& e) {
-        return e.what();
-    }
-    return "";
 }
 
 }  // namespace

@@ -2,41 +2,24 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
-#include <random>
 #include <string>
 #include <vector>
 
 #include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
 #include "kernels/conv/conv2d.h"
-#include "tests/support/test_support.h"
+#include "tests/support/kernel_checks.h"
 
 using namespace exot;
+using namespace exot_test;
 
 namespace {
-
-using exot_test::IsaGuard;
-using exot_test::random_vec;
-
-std::vector<Isa> isas_on_this_cpu() {
-    std::vector<Isa> v{Isa::Scalar};
-    if (static_cast<int>(best_supported_isa()) >= static_cast<int>(Isa::Avx2)) v.push_back(Isa::Avx2);
-    if (best_supported_isa() == Isa::Avx512) v.push_back(Isa::Avx512);
-    return v;
-}
 
 // Error bound relative to the reference's scale, growing like sqrt of the reduction length.
 void expect_close(const std::vector<float>& got, const std::vector<float>& ref, int64_t reduction,
                   const std::string& what) {
-    REQUIRE(got.size() == ref.size());
-    const double scale = std::max(1.0, exot_test::max_abs(ref.data(), ref.size()));
-    const double diff = exot_test::max_abs_diff(got.data(), ref.data(), ref.size());
-    const double tol = 1e-5 * std::sqrt(static_cast<double>(reduction)) * scale;
-    INFO(what << " max diff " << diff << " tol " << tol);
-    CHECK(diff <= tol);
-    bool finite = true;
-    for (float v : got) finite = finite && std::isfinite(v);
-    CHECK(finite);
+    exot_test::check_close_to_scale(got, ref, reduction, what);
+    CHECK(exot_test::all_finite(got));
 }
 
 struct ConvCase {
@@ -87,7 +70,7 @@ TEST_CASE("conv_out_size") {
 
 TEST_CASE("conv2d_nhwc matches the direct reference for every kernel, stride and pad") {
     IsaGuard guard;
-    for (Isa isa : isas_on_this_cpu()) {
+    for (Isa isa : cpu_isas()) {
         REQUIRE(set_isa_limit(isa));
         for (int threads : {1, 2}) {
             set_num_threads(threads);
@@ -132,7 +115,7 @@ TEST_CASE("conv2d_nhwc matches the direct reference for every kernel, stride and
 
 TEST_CASE("folded batch norm equals scale/shift applied after the reference convolution") {
     IsaGuard guard;
-    for (Isa isa : isas_on_this_cpu()) {
+    for (Isa isa : cpu_isas()) {
         REQUIRE(set_isa_limit(isa));
         set_num_threads(2);
         for (const ConvCase& cc : kConvCases) {
@@ -174,7 +157,7 @@ const ConvCase kGradCases[] = {
 
 TEST_CASE("conv2d input gradient matches the scatter reference and the adjoint identity") {
     IsaGuard guard;
-    for (Isa isa : isas_on_this_cpu()) {
+    for (Isa isa : cpu_isas()) {
         REQUIRE(set_isa_limit(isa));
         for (int threads : {1, 2}) {
             set_num_threads(threads);

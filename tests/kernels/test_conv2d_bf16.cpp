@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "tests/support/test_support.h"
+#include "tests/support/kernel_checks.h"
 #include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
 #include "kernels/conv/conv2d_bf16.h"

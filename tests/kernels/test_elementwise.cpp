@@ -5,33 +5,18 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
-#include <random>
 #include <string>
 #include <vector>
 
 #include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
 #include "kernels/ops/elementwise.h"
+#include "tests/support/kernel_checks.h"
 
 namespace {
 
 using exot::Isa;
-
-std::vector<Isa> cpu_isas() {
-    std::vector<Isa> r;
-    for (Isa i : {Isa::Scalar, Isa::Avx2, Isa::Avx512})
-        if (int(i) <= int(exot::best_supported_isa())) r.push_back(i);
-    return r;
-}
-
-struct RestoreRuntime {
-    Isa isa = exot::active_isa();
-    int threads = exot::num_threads();
-    ~RestoreRuntime() {
-        exot::set_isa_limit(isa);
-        exot::set_num_threads(threads);
-    }
-};
+using namespace exot_test;
 
 // Distance in units of the last place of the float nearest to `exact` (denormal spacing below
 // the normal range).
@@ -52,14 +37,6 @@ float from_bits(uint32_t b) {
 
 // Odd lengths around the vector widths, and one long enough to be split over two threads.
 const int64_t kLengths[] = {0, 1, 7, 8, 9, 15, 16, 17, 31, 33, 100, 1000, 200003};
-
-std::vector<float> random_values(int64_t n, float lo, float hi, uint32_t seed) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> u(lo, hi);
-    std::vector<float> v(static_cast<size_t>(n));
-    for (auto& x : v) x = u(rng);
-    return v;
-}
 
 }  // namespace
 
@@ -125,7 +102,7 @@ TEST_CASE("add, relu and scale_rows are exact on every ISA, including in place a
             exot::set_num_threads(threads);
             for (int64_t n : kLengths) {
                 INFO("isa=" << std::string(exot::isa_name(isa)) << " threads=" << threads << " n=" << n);
-                const std::vector<float> a = random_values(n, -3, 3, 1), b = random_values(n, -3, 3, 2);
+                const std::vector<float> a = random_vec(size_t(n), 1, -3, 3), b = random_vec(size_t(n), 2, -3, 3);
                 // One float past the end must stay untouched.
                 std::vector<float> out(size_t(n) + 1, 42.0f);
                 exot::add(a.data(), b.data(), out.data(), n);
@@ -152,7 +129,7 @@ TEST_CASE("add, relu and scale_rows are exact on every ISA, including in place a
             for (const auto& shape : {std::pair<int64_t, int64_t>{1, 1}, {3, 17}, {7, 33}, {5, 256}, {600, 513}}) {
                 const int64_t rows = shape.first, C = shape.second;  // not a structured binding: INFO captures them
                 INFO("scale_rows isa=" << std::string(exot::isa_name(isa)) << " rows=" << rows << " C=" << C);
-                const std::vector<float> x = random_values(rows * C, -2, 2, 3), s = random_values(rows, -2, 2, 4);
+                const std::vector<float> x = random_vec(size_t(rows * C), 3, -2, 2), s = random_vec(size_t(rows), 4, -2, 2);
                 std::vector<float> out(size_t(rows * C) + 1, 42.0f);
                 exot::scale_rows(rows, C, x.data(), s.data(), out.data());
                 bool ok = out[size_t(rows * C)] == 42.0f;
@@ -172,7 +149,7 @@ TEST_CASE("sigmoid matches 1/(1+exp(-x)) on every ISA") {
     for (Isa isa : cpu_isas()) {
         REQUIRE(exot::set_isa_limit(isa));
         for (int64_t n : kLengths) {
-            std::vector<float> x = random_values(n, -30, 30, 5);
+            std::vector<float> x = random_vec(size_t(n), 5, -30, 30);
             if (n > 4) {
                 x[0] = -200.0f;   // exp(200) overflows: the result must still be 0, not NaN
                 x[1] = 200.0f;

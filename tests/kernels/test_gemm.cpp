@@ -3,30 +3,19 @@
 
 #include <cmath>
 #include <limits>
-#include <random>
 #include <string>
 #include <vector>
 
 #include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
 #include "kernels/gemm/gemm.h"
-#include "tests/support/test_support.h"
+#include "tests/support/kernel_checks.h"
 
 using namespace exot;
+using namespace exot_test;
 
 namespace {
 
-using exot_test::IsaGuard;
-using exot_test::random_vec;
-
-std::vector<Isa> isas_on_this_cpu() {
-    std::vector<Isa> v{Isa::Scalar};
-    if (static_cast<int>(best_supported_isa()) >= static_cast<int>(Isa::Avx2)) v.push_back(Isa::Avx2);
-    if (best_supported_isa() == Isa::Avx512) v.push_back(Isa::Avx512);
-    return v;
-}
-
-// Restores the ISA limit and thread count when a test case ends, even on failure.
 // Compares rows [0,M) x cols [0,N) of two strided matrices; the bound scales with sqrt(K) and
 // the reference's magnitude, so it stays meaningful for large K yet catches a dropped term.
 void expect_close(const float* got, const float* ref, int64_t M, int64_t N, int64_t ld, int64_t K,
@@ -54,7 +43,7 @@ TEST_CASE("gemm matches the reference on odd shapes, both B layouts, every ISA")
     const int64_t Ms[] = {1, 2, 3, 7, 13, 15, 29, 31, 33, 65, 100};
     const int64_t Ns[] = {1, 2, 3, 15, 16, 17, 31, 33, 47, 65, 100};
     const int64_t Ks[] = {1, 2, 3, 7, 13, 31, 33, 65, 257};
-    for (Isa isa : isas_on_this_cpu()) {
+    for (Isa isa : cpu_isas()) {
         REQUIRE(set_isa_limit(isa));
         for (int threads : {1, 2}) {
             set_num_threads(threads);
@@ -90,7 +79,7 @@ TEST_CASE("gemm alpha and beta, large K (several K blocks) and large M, N") {
     const Case cases[] = {{7, 33, 65, 0.5f, 0.f},  {13, 31, 600, 1.f, 1.f},  {100, 65, 257, -1.5f, 0.25f},
                           {257, 257, 31, 2.f, -1.f}, {3, 100, 1000, 1.f, 0.5f}, {65, 2, 513, 0.f, 2.f},
                           {1, 300, 129, 1.f, 0.f},  {300, 1, 129, 1.f, 0.f},  {40, 70, 0, 1.f, 0.5f}};
-    for (Isa isa : isas_on_this_cpu()) {
+    for (Isa isa : cpu_isas()) {
         REQUIRE(set_isa_limit(isa));
         for (int threads : {1, 2}) {
             set_num_threads(threads);
@@ -120,7 +109,7 @@ TEST_CASE("gemm_packed with every epilogue combination") {
     struct Case { int64_t M, N, K; };
     const Case cases[] = {{1, 1, 1}, {1, 2048, 256}, {3, 17, 5}, {14, 32, 64}, {15, 33, 300},
                           {29, 64, 147}, {100, 100, 576}, {257, 31, 13}};
-    for (Isa isa : isas_on_this_cpu()) {
+    for (Isa isa : cpu_isas()) {
         REQUIRE(set_isa_limit(isa));
         for (int threads : {1, 2}) {
             set_num_threads(threads);
@@ -197,7 +186,7 @@ TEST_CASE("gemm_packed_rows (rows generated on demand) equals gemm_packed on the
     IsaGuard guard;
     struct Case { int64_t M, N, K; };
     const Case cases[] = {{1, 5, 3}, {13, 64, 147}, {100, 33, 576}, {257, 70, 1100}, {1000, 40, 64}};
-    for (Isa isa : isas_on_this_cpu()) {
+    for (Isa isa : cpu_isas()) {
         REQUIRE(set_isa_limit(isa));
         for (int threads : {1, 2}) {
             set_num_threads(threads);
@@ -234,7 +223,7 @@ TEST_CASE("A row strides of 4 KiB multiples (copied to a padded buffer first)") 
     IsaGuard guard;
     struct Case { int64_t M, N, K, lda; };
     const Case cases[] = {{37, 45, 700, 1024}, {29, 64, 1024, 1024}, {15, 33, 300, 2048}, {1, 40, 100, 1024}};
-    for (Isa isa : isas_on_this_cpu()) {
+    for (Isa isa : cpu_isas()) {
         REQUIRE(set_isa_limit(isa));
         for (int threads : {1, 2}) {
             set_num_threads(threads);
@@ -260,7 +249,7 @@ TEST_CASE("A row strides of 4 KiB multiples (copied to a padded buffer first)") 
 
 TEST_CASE("pack_weights and pack_weights_kn describe the same B") {
     IsaGuard guard;
-    for (Isa isa : isas_on_this_cpu()) {
+    for (Isa isa : cpu_isas()) {
         REQUIRE(set_isa_limit(isa));
         const int64_t N = 45, K = 77, M = 19;
         const auto Wt = random_vec(static_cast<size_t>(N * K), 21);   // [N, K]
@@ -284,7 +273,7 @@ TEST_CASE("pack_weights and pack_weights_kn describe the same B") {
 
 TEST_CASE("a matrix packed for a higher ISA still runs after the limit is lowered") {
     IsaGuard guard;
-    const auto isas = isas_on_this_cpu();
+    const auto isas = cpu_isas();
     const Isa top = isas.back();
     REQUIRE(set_isa_limit(top));
     const int64_t M = 37, N = 70, K = 300;

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "tests/support/test_support.h"
+#include "tests/support/kernel_checks.h"
 #include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
 #include "kernels/gemm/gemm_bf16.h"

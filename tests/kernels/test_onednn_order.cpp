@@ -7,7 +7,6 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -16,21 +15,12 @@
 #include "kernels/conv/conv2d.h"
 #include "kernels/gemm/gemm.h"
 #include "kernels/conv/im2col.h"
-#include "tests/support/test_support.h"
+#include "tests/support/kernel_checks.h"
 
 using namespace exot;
+using namespace exot_test;
 
 namespace {
-
-using exot_test::IsaGuard;
-using exot_test::random_vec;
-
-std::vector<Isa> isas_on_this_cpu() {
-    std::vector<Isa> v{Isa::Scalar};
-    if (static_cast<int>(best_supported_isa()) >= static_cast<int>(Isa::Avx2)) v.push_back(Isa::Avx2);
-    if (best_supported_isa() == Isa::Avx512) v.push_back(Isa::Avx512);
-    return v;
-}
 
 // One multiply-accumulate as the active ISA's GEMM kernel does it: fused on AVX2 / AVX-512,
 // a rounded product then a rounded sum in the portable kernel.
@@ -51,7 +41,7 @@ int64_t count_mismatches(const std::vector<float>& a, const std::vector<float>& 
 TEST_CASE("gemm with fixed K blocks: each block summed in order from zero, then added to the total") {
     IsaGuard guard;
     set_num_threads(2);
-    for (Isa isa : isas_on_this_cpu()) {
+    for (Isa isa : cpu_isas()) {
         REQUIRE(set_isa_limit(isa));
         const bool fused = isa != Isa::Scalar;
         // M values leave tiles of 1..3 rows, which the AVX-512 kernel would otherwise split.
@@ -266,7 +256,7 @@ TEST_CASE("make_conv2d_onednn_order: the documented order exactly, and close to 
         {176, 24, 1, 1, 0, 12, 12, true, false, false, false},   // 1x1 with bias: bias starts the sum
         {48, 40, 1, 2, 0, 13, 11, true, true, false, false},  // strided 1x1 with bias and batch norm
     };
-    for (Isa isa : isas_on_this_cpu()) {
+    for (Isa isa : cpu_isas()) {
         REQUIRE(set_isa_limit(isa));
         for (const OrderCase& c : cases) {
             const Conv2dShape s{c.cin, c.cout, c.k, c.k, c.stride, c.pad};

@@ -3,7 +3,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -11,36 +10,10 @@
 #include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
 #include "kernels/ops/pooling.h"
-
-namespace {
+#include "tests/support/kernel_checks.h"
 
 using exot::Isa;
-
-std::vector<Isa> cpu_isas() {
-    std::vector<Isa> r;
-    for (Isa i : {Isa::Scalar, Isa::Avx2, Isa::Avx512})
-        if (int(i) <= int(exot::best_supported_isa())) r.push_back(i);
-    return r;
-}
-
-struct RestoreRuntime {
-    Isa isa = exot::active_isa();
-    int threads = exot::num_threads();
-    ~RestoreRuntime() {
-        exot::set_isa_limit(isa);
-        exot::set_num_threads(threads);
-    }
-};
-
-std::vector<float> random_map(int H, int W, int C, float lo, float hi, uint32_t seed) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> u(lo, hi);
-    std::vector<float> v(size_t(H) * W * C);
-    for (auto& x : v) x = u(rng);
-    return v;
-}
-
-}  // namespace
+using namespace exot_test;
 
 TEST_CASE("max pool output size follows PyTorch's floor rule") {
     CHECK(exot::max_pool2d_output_size(160, 3, 2, 1) == 80);
@@ -68,7 +41,7 @@ TEST_CASE("max_pool2d_nhwc equals the reference exactly on every ISA") {
     };
     for (const Case& c : cases) {
         // All-negative values: a padding of 0 instead of -inf would show at the borders.
-        const std::vector<float> in = random_map(c.H, c.W, c.C, -10.0f, -1.0f, uint32_t(c.H * 31 + c.C));
+        const std::vector<float> in = random_vec(size_t(c.H) * c.W * c.C, uint32_t(c.H * 31 + c.C), -10.0f, -1.0f);
         const int OH = exot::max_pool2d_output_size(c.H, c.k, c.stride, c.pad);
         const int OW = exot::max_pool2d_output_size(c.W, c.k, c.stride, c.pad);
         const size_t n = size_t(OH) * OW * c.C;
@@ -96,7 +69,7 @@ TEST_CASE("global_avg_pool_nhwc matches the double reference on every ISA") {
         int H, W, C;
     };
     for (const Case& c : {Case{10, 10, 512}, Case{3, 5, 7}, Case{1, 1, 1}, Case{20, 20, 100}, Case{2, 3, 65}}) {
-        const std::vector<float> in = random_map(c.H, c.W, c.C, -1.0f, 3.0f, uint32_t(c.C));
+        const std::vector<float> in = random_vec(size_t(c.H) * c.W * c.C, uint32_t(c.C), -1.0f, 3.0f);
         std::vector<float> ref(size_t(c.C));
         exot::global_avg_pool_nhwc_reference(in.data(), c.H, c.W, c.C, ref.data());
         for (Isa isa : cpu_isas()) {

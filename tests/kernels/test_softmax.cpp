@@ -13,26 +13,12 @@
 #include "engine/thread_pool.h"
 #include "kernels/ops/soft_argmax.h"
 #include "kernels/ops/softmax.h"
+#include "tests/support/kernel_checks.h"
 
 namespace {
 
 using exot::Isa;
-
-std::vector<Isa> cpu_isas() {
-    std::vector<Isa> r;
-    for (Isa i : {Isa::Scalar, Isa::Avx2, Isa::Avx512})
-        if (int(i) <= int(exot::best_supported_isa())) r.push_back(i);
-    return r;
-}
-
-struct RestoreRuntime {
-    Isa isa = exot::active_isa();
-    int threads = exot::num_threads();
-    ~RestoreRuntime() {
-        exot::set_isa_limit(isa);
-        exot::set_num_threads(threads);
-    }
-};
+using namespace exot_test;
 
 const float kInf = std::numeric_limits<float>::infinity();
 

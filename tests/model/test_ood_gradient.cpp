@@ -12,28 +12,13 @@
 
 #include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
-#include "tests/support/test_support.h"
+#include "tests/support/kernel_checks.h"
 #include "tracker/model/ood_gradient.h"
 
 using namespace exot;
+using namespace exot_test;
 
 namespace {
-
-using exot_test::IsaGuard;
-
-std::vector<Isa> isas_on_this_cpu() {
-    std::vector<Isa> v{Isa::Scalar};
-    if (static_cast<int>(best_supported_isa()) >= static_cast<int>(Isa::Avx2)) v.push_back(Isa::Avx2);
-    if (best_supported_isa() == Isa::Avx512) v.push_back(Isa::Avx512);
-    return v;
-}
-
-std::vector<float> random_vec(size_t n, std::mt19937& rng, float lo, float hi) {
-    std::uniform_real_distribution<float> u(lo, hi);
-    std::vector<float> v(n);
-    for (auto& x : v) x = u(rng);
-    return v;
-}
 
 // Raw parameters of a small head, kept alive for the weights that point into them.
 struct SmallHead {
@@ -149,7 +134,7 @@ TEST_CASE("OOD head input gradient equals central finite differences") {
         std::mt19937 rng(seed + 100);
         const std::vector<float> xf = random_vec(size_t(ref.n) * ref.n * ref.c, rng, -1.f, 1.f);
         const std::vector<double> xd(xf.begin(), xf.end());
-        for (Isa isa : isas_on_this_cpu()) {
+        for (Isa isa : cpu_isas()) {
             set_isa_limit(isa);
             for (int threads : {1, 2}) {
                 set_num_threads(threads);

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "tests/support/position_encoding_reference.h"
 #include "tracker/model/position_encoding.h"
 
 using namespace exot;
@@ -22,21 +23,7 @@ TEST_CASE("sine position encoding for hidden_dim 32, 6, 2 and the default 256") 
         CAPTURE(channels);
         const auto pos = sine_position_encoding(m.data(), hf, wf, channels);
         REQUIRE(pos.size() == size_t(hf * wf * channels));
-        const int half = channels / 2;
-        double err = 0;
-        for (int i = 0; i < hf; ++i)
-            for (int j = 0; j < wf; ++j) {
-                int yc = 0, yt = 0, xc = 0, xt = 0;
-                for (int k = 0; k < hf; ++k) yt += !m[k * wf + j], yc += (k <= i) && !m[k * wf + j];
-                for (int k = 0; k < wf; ++k) xt += !m[i * wf + k], xc += (k <= j) && !m[i * wf + k];
-                const double ye = 2 * M_PI * yc / (yt + 1e-6), xe = 2 * M_PI * xc / (xt + 1e-6);
-                const float* p = pos.data() + (i * wf + j) * channels;
-                for (int c = 0; c < half; ++c) {
-                    err = std::max(err, std::abs(p[c] - ((c % 2) ? std::cos(ye) : std::sin(ye))));
-                    err = std::max(err, std::abs(p[half + c] - ((c % 2) ? std::cos(xe) : std::sin(xe))));
-                }
-            }
-        CHECK(err < 2e-6);
+        CHECK(exot_test::sine_position_encoding_error(pos.data(), m.data(), hf, wf, channels) < 2e-6);
     }
     // The default is the upstream 256 channels.
     CHECK(sine_position_encoding(m.data(), hf, wf) == sine_position_encoding(m.data(), hf, wf, kPosChannels));

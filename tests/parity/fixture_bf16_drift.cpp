@@ -19,6 +19,7 @@
 
 #include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
+#include "tests/support/clip_a.h"
 #include "tracker/core/exot_tracker.h"
 #include "tracker/io/reference_table.h"
 #include "tracker/io/image_codec.h"
@@ -27,24 +28,7 @@ using namespace exot;
 
 namespace {
 
-std::string frame_path(int i) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "/clip_a/frame_%04d.png", i);
-    return exot_test::fixtures_dir() + buf;
-}
-
-Box init_box() {
-    std::ifstream f(exot_test::fixtures_dir() + "/clip_a/init.txt");
-    Box b;
-    char c;
-    f >> b.x >> c >> b.y >> c >> b.w >> c >> b.h;
-    return b;
-}
-
-double box_px(const FrameResult& a, const FrameResult& b) {
-    return std::max({std::fabs(a.box.x - b.box.x), std::fabs(a.box.y - b.box.y), std::fabs(a.box.w - b.box.w),
-                     std::fabs(a.box.h - b.box.h)});
-}
+double box_px(const FrameResult& a, const FrameResult& b) { return exot_test::box_distance(a.box, b.box); }
 
 double relative_l2(const float* a, const float* ref, size_t n) {
     double d = 0, r = 0;
@@ -67,9 +51,9 @@ TEST_CASE("bf16 drift against fp32 on the fixture clip (replayed crops)") {
     REQUIRE(ref.rows.size() == 31);
     ExotTracker fp32(ExotWeights::load(exot_test::seed1_weights(), Precision::Fp32));
     ExotTracker bf16(ExotWeights::load(exot_test::seed1_weights(), Precision::Bf16));
-    const Image first = load_image(frame_path(0));
-    fp32.initialize(first, init_box());
-    bf16.initialize(first, init_box());
+    const Image first = load_image(exot_test::clip_a_frame_path(0));
+    fp32.initialize(first, exot_test::clip_a_init_box());
+    bf16.initialize(first, exot_test::clip_a_init_box());
     const ExotConfig& cfg = fp32.network().config();
     const size_t feat_n = size_t(fp32.network().search_tokens()) * cfg.hidden_dim;
 
@@ -79,7 +63,7 @@ TEST_CASE("bf16 drift against fp32 on the fixture clip (replayed crops)") {
         const int frame = static_cast<int>(ref.at(k, "frame"));
         const Box state{ref.at(k, "crop_x"), ref.at(k, "crop_y"), ref.at(k, "crop_w"), ref.at(k, "crop_h")};
         const bool update = ref.at(k, "template_updated") != 0;
-        const Image img = load_image(frame_path(frame));
+        const Image img = load_image(exot_test::clip_a_frame_path(frame));
         const FrameResult a = fp32.track_from(img, state, update);
         const FrameResult b = bf16.track_from(img, state, update);
         const double feat = relative_l2(bf16.network().search_feat(), fp32.network().search_feat(), feat_n);
@@ -120,12 +104,12 @@ TEST_CASE("bf16 drift against fp32 on the fixture clip (replayed crops)") {
         for (int i = 0; i < S * S * 3; ++i) x[i] *= 1.f + 1e-3f * u(rng);
     };
     noisy.set_test_hooks(hooks);
-    noisy.initialize(first, init_box());
-    clean.initialize(first, init_box());
+    noisy.initialize(first, exot_test::clip_a_init_box());
+    clean.initialize(first, exot_test::clip_a_init_box());
     double noise_box = 0;
     for (size_t k = 0; k < 5; ++k) {
         const Box state{ref.at(k, "crop_x"), ref.at(k, "crop_y"), ref.at(k, "crop_w"), ref.at(k, "crop_h")};
-        const Image img = load_image(frame_path(static_cast<int>(ref.at(k, "frame"))));
+        const Image img = load_image(exot_test::clip_a_frame_path(static_cast<int>(ref.at(k, "frame"))));
         noise_box = std::max(noise_box, box_px(clean.track_from(img, state, false), noisy.track_from(img, state, false)));
     }
     std::printf("fp32 with the search crop perturbed by 1e-3 (5 frames): box drift max %.1f px\n", noise_box);

@@ -16,6 +16,8 @@
 #include <set>
 #include <sstream>
 
+#include "tests/support/clip_a.h"
+#include "tests/support/kernel_checks.h"
 #include "tracker/core/exot_tracker.h"
 #include "tracker/io/reference_table.h"
 #include "tracker/model/graph_ops.h"
@@ -24,33 +26,15 @@
 
 using namespace exot;
 
-namespace {
-
-Box read_init(const std::string& path) {
-    std::ifstream f(path);
-    Box b;
-    char c;
-    f >> b.x >> c >> b.y >> c >> b.w >> c >> b.h;
-    return b;
-}
-
-std::string frame_path(int i) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "/clip_a/frame_%04d.png", i);
-    return exot_test::fixtures_dir() + buf;
-}
-
-}  // namespace
-
 TEST_CASE("frame-1 tensors match the reference") {
     const std::string fx = exot_test::fixtures_dir();
     const ReferenceTable ref = read_reference_table(fx + "/clip_a/reference/frames.tsv");
     TrackerOptions opt;
     opt.keep_intermediates = true;
     ExotTracker tracker(ExotWeights::load(exot_test::seed1_weights()), opt);
-    tracker.initialize(load_image(frame_path(0)), read_init(fx + "/clip_a/init.txt"));
+    tracker.initialize(load_image(exot_test::clip_a_frame_path(0)), exot_test::clip_a_init_box());
     const Box state{ref.at(0, "crop_x"), ref.at(0, "crop_y"), ref.at(0, "crop_w"), ref.at(0, "crop_h")};
-    tracker.track_from(load_image(frame_path(1)), state, false);
+    tracker.track_from(load_image(exot_test::clip_a_frame_path(1)), state, false);
 
     std::map<std::string, std::vector<int64_t>> ref_shapes;
     {

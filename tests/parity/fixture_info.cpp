@@ -4,6 +4,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "tests/support/cli_runner.h"
+
 namespace {
 
 // Sum of all values and of learnable parameters, counted from the manifest itself.

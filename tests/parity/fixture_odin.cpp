@@ -12,6 +12,8 @@
 
 #include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
+#include "tests/support/clip_a.h"
+#include "tests/support/kernel_checks.h"
 #include "tracker/core/exot_tracker.h"
 #include "tracker/io/image_codec.h"
 #include "tracker/model/ood_gradient.h"
@@ -167,12 +169,7 @@ TEST_CASE("the tracker's ODIN step on frame 1 matches the reference") {
     opt.keep_intermediates = true;
     ExotTracker tracker(ExotWeights::load(exot_test::seed1_weights()), opt);
     CHECK(tracker.odin_step().grad == nullptr);
-    Box init;
-    {
-        std::ifstream f(fx + "/clip_a/init.txt");
-        char sep;
-        f >> init.x >> sep >> init.y >> sep >> init.w >> sep >> init.h;
-    }
+    const Box init = exot_test::clip_a_init_box();
     tracker.initialize(load_image(fx + "/clip_a/frame_0000.png"), init);
     const Box state{frames.at(0, "crop_x"), frames.at(0, "crop_y"), frames.at(0, "crop_w"), frames.at(0, "crop_h")};
     const FrameResult r = tracker.track_from(load_image(fx + "/clip_a/frame_0001.png"), state, false);

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/kernel_checks.h"
+#include "tests/support/position_encoding_reference.h"
 #include "tracker/core/box.h"
 #include "tracker/core/crop.h"
 #include "tracker/io/image_codec.h"
@@ -190,22 +192,13 @@ TEST_CASE("position encoding of a padded mask follows the cumulative-count formu
     for (int j = 0; j < wf; ++j) m[4 * wf + j] = 1;
     m[0] = m[2 * wf + 3] = 1;
     const auto pos = sine_position_encoding(m.data(), hf, wf);
-    double err = 0;
     for (int i = 0; i < hf; ++i)
         for (int j = 0; j < wf; ++j) {
-            int ycount = 0, ytotal = 0, xcount = 0, xtotal = 0;
-            for (int k = 0; k < hf; ++k) ytotal += !m[k * wf + j], ycount += (k <= i) && !m[k * wf + j];
-            for (int k = 0; k < wf; ++k) xtotal += !m[i * wf + k], xcount += (k <= j) && !m[i * wf + k];
-            const double ye = 2 * M_PI * ycount / (ytotal + 1e-6), xe = 2 * M_PI * xcount / (xtotal + 1e-6);
             const float* p = pos.data() + (i * wf + j) * kPosChannels;
-            for (int c = 0; c < kPosFeaturesPerAxis; ++c) {
-                err = std::max(err, std::abs(p[c] - ((c % 2) ? std::cos(ye) : std::sin(ye))));
-                err = std::max(err, std::abs(p[128 + c] - ((c % 2) ? std::cos(xe) : std::sin(xe))));
-            }
             if (j == 6) CHECK((p[0] == 0.f && p[1] == 1.f));        // padded column: y embed 0
             if (i == 4) CHECK((p[128] == 0.f && p[129] == 1.f));    // padded row: x embed 0
         }
-    CHECK(err < 2e-6);
+    CHECK(exot_test::sine_position_encoding_error(pos.data(), m.data(), hf, wf, kPosChannels) < 2e-6);
     // Nearest downsampling picks mask[16 i, 16 j].
     std::vector<uint8_t> big(320 * 320, 0);
     big[16 * 320 * 3 + 16 * 5] = 1;    // sampled

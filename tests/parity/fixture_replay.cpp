@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "tests/support/clip_a.h"
 #include "tracker/core/exot_tracker.h"
 #include "tracker/io/reference_table.h"
 #include "tracker/io/image_codec.h"
@@ -17,23 +18,8 @@ using namespace exot;
 
 namespace {
 
-std::string frame_path(int i) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "/clip_a/frame_%04d.png", i);
-    return exot_test::fixtures_dir() + buf;
-}
-
-Box init_box() {
-    std::ifstream f(exot_test::fixtures_dir() + "/clip_a/init.txt");
-    Box b;
-    char c;
-    f >> b.x >> c >> b.y >> c >> b.w >> c >> b.h;
-    return b;
-}
-
 double box_error(const FrameResult& r, const ReferenceTable& ref, size_t k) {
-    return std::max({std::fabs(r.box.x - ref.at(k, "x")), std::fabs(r.box.y - ref.at(k, "y")),
-                     std::fabs(r.box.w - ref.at(k, "w")), std::fabs(r.box.h - ref.at(k, "h"))});
+    return exot_test::box_distance(r.box, Box{ref.at(k, "x"), ref.at(k, "y"), ref.at(k, "w"), ref.at(k, "h")});
 }
 
 }  // namespace
@@ -43,12 +29,12 @@ TEST_CASE("replay: every frame agrees with the reference") {
     REQUIRE(ref.rows.size() == 31);
     auto weights = ExotWeights::load(exot_test::seed1_weights());
     ExotTracker tracker(weights);
-    tracker.initialize(load_image(frame_path(0)), init_box());
+    tracker.initialize(load_image(exot_test::clip_a_frame_path(0)), exot_test::clip_a_init_box());
     double worst_box = 0, worst_conf = 0, worst_score = 0, worst_pert = 0;
     for (size_t k = 0; k < ref.rows.size(); ++k) {
         const int frame = static_cast<int>(ref.at(k, "frame"));
         const Box state{ref.at(k, "crop_x"), ref.at(k, "crop_y"), ref.at(k, "crop_w"), ref.at(k, "crop_h")};
-        const FrameResult r = tracker.track_from(load_image(frame_path(frame)), state, ref.at(k, "template_updated") != 0);
+        const FrameResult r = tracker.track_from(load_image(exot_test::clip_a_frame_path(frame)), state, ref.at(k, "template_updated") != 0);
         const double crop = weights->cfg.search_size / ref.at(k, "resize_factor");
         const double be = box_error(r, ref, k) / crop;
         const double ce = std::fabs(r.conf - ref.at(k, "conf_score"));
@@ -77,10 +63,10 @@ TEST_CASE("free-running: report how many frames agree") {
     const ReferenceTable ref = read_reference_table(exot_test::fixtures_dir() + "/clip_a/reference/frames.tsv");
     auto weights = ExotWeights::load(exot_test::seed1_weights());
     ExotTracker tracker(weights);
-    tracker.initialize(load_image(frame_path(0)), init_box());
+    tracker.initialize(load_image(exot_test::clip_a_frame_path(0)), exot_test::clip_a_init_box());
     int agree = 0, updates_same = 0;
     for (size_t k = 0; k < ref.rows.size(); ++k) {
-        const FrameResult r = tracker.track(load_image(frame_path(static_cast<int>(ref.at(k, "frame")))));
+        const FrameResult r = tracker.track(load_image(exot_test::clip_a_frame_path(static_cast<int>(ref.at(k, "frame")))));
         const double crop = weights->cfg.search_size / ref.at(k, "resize_factor");
         agree += box_error(r, ref, k) / crop <= 2e-4;
         updates_same += r.template_updated == (ref.at(k, "template_updated") != 0);

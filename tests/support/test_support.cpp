@@ -1,20 +1,14 @@
 #include "tests/support/test_support.h"
 
-#include <random>
-
-#include "engine/cpu_features.h"
-#include "engine/thread_pool.h"
-#include "tracker/io/image_codec.h"
-
 #include <sys/stat.h>
 
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <sys/wait.h>
 #include <fstream>
 #include <stdexcept>
+
+#include "tracker/io/image_codec.h"
 
 namespace exot_test {
 
@@ -37,11 +31,6 @@ bool fixtures_required() {
 std::string testdata_dir() { return EXOT_TESTDATA_DIR; }
 std::string seed1_weights() { return testdata_dir() + "/seed1.exot"; }
 
-std::string exot_bin() {
-    const char* e = std::getenv("EXOT_BIN");
-    return (e && *e) ? e : std::string(EXOT_BINARY_DIR) + "/exot";
-}
-
 std::vector<uint8_t> read_bytes(const std::string& path) {
     std::ifstream f(path, std::ios::binary);
     if (!f) throw std::runtime_error("cannot open " + path);
@@ -62,56 +51,23 @@ std::vector<float> read_f32(const std::string& path) {
     return v;
 }
 
-double max_abs_diff(const float* a, const float* b, size_t n) {
-    double m = 0;
-    for (size_t i = 0; i < n; ++i) {
-        const double d = std::fabs(static_cast<double>(a[i]) - b[i]);
-        if (!(d <= m)) m = d;  // NaN propagates as the worst case
-    }
-    return m;
-}
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
-double max_abs(const float* a, size_t n) {
-    double m = 0;
-    for (size_t i = 0; i < n; ++i) m = std::fmax(m, std::fabs(static_cast<double>(a[i])));
-    return m;
-}
+bool same_box(const exot::Box& a, const exot::Box& b) { return a.x == b.x && a.y == b.y && a.w == b.w && a.h == b.h; }
 
-int run(const std::string& cmd, std::string* output) {
-    std::string full = cmd + " 2>&1";
-    FILE* p = ::popen(full.c_str(), "r");
-    if (!p) return -1;
-    char buf[4096];
-    std::string out;
-    size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-    int st = ::pclose(p);
-    if (output) *output = out;
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-}
+std::string tiny_weights_path() { return testdata_dir() + "/tiny.exot"; }
 
 std::shared_ptr<const exot::ExotWeights> tiny_weights() {
-    static const std::shared_ptr<const exot::ExotWeights> w = exot::ExotWeights::load(testdata_dir() + "/tiny.exot");
+    static const std::shared_ptr<const exot::ExotWeights> w = exot::ExotWeights::load(tiny_weights_path());
     return w;
 }
+
+std::string demo_clip_dir() { return std::string(EXOT_SOURCE_DIR) + "/data/demo_clip"; }
 
 exot::Image demo_clip_frame(int i) {
     char name[32];
     std::snprintf(name, sizeof name, "/frame_%04d.png", i);
-    return exot::load_image(std::string(EXOT_SOURCE_DIR) + "/data/demo_clip" + name);
-}
-
-IsaGuard::~IsaGuard() {
-    exot::set_isa_limit(exot::best_supported_isa());
-    exot::set_num_threads(1);
-}
-
-std::vector<float> random_vec(size_t n, uint32_t seed, float lo, float hi) {
-    std::mt19937 rng(seed);
-    std::uniform_real_distribution<float> u(lo, hi);
-    std::vector<float> v(n);
-    for (auto& x : v) x = u(rng);
-    return v;
+    return exot::load_image(demo_clip_dir() + name);
 }
 
 }  // namespace exot_test

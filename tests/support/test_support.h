@@ -1,9 +1,12 @@
-// Shared helpers for the tests: where the fixtures and generated test data live, and
-// reading the fixtures' raw float32 tensors.
+// Shared helpers for the tests: where the fixtures and generated test data live, the demo clip
+// and the tiny model, and reading and writing whole files. The other files here hold one
+// concept each: kernel_checks.h (ISAs, random inputs, error measures), cli_runner.h (running
+// the binary), scratch_dir.h, stb_write.h, weights_bytes.h (.exot bytes), clip_a.h (fixtures).
 #pragma once
 
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -21,19 +24,13 @@ bool fixtures_required();
 std::string testdata_dir();
 // The converted seed-1 checkpoint written by the make_seed1_weights test.
 std::string seed1_weights();
-// The exot binary under test ($EXOT_BIN).
-std::string exot_bin();
 
-// Restores the best ISA and one thread when a kernel test that lowered them ends.
-struct IsaGuard {
-    ~IsaGuard();
-};
-// n uniform values in [lo, hi) from a fixed seed.
-std::vector<float> random_vec(size_t n, uint32_t seed, float lo = -1.f, float hi = 1.f);
-
-// The tiny seeded model the make_tiny_weights test writes (testdata/tiny.exot), loaded once.
+// The tiny seeded model the make_tiny_weights test writes: its path (testdata/tiny.exot), and
+// the model loaded once.
+std::string tiny_weights_path();
 std::shared_ptr<const exot::ExotWeights> tiny_weights();
-// data/demo_clip/frame_NNNN.png and the clip's initial box (its init.txt).
+// data/demo_clip, its frame_NNNN.png and the clip's initial box (its init.txt).
+std::string demo_clip_dir();
 exot::Image demo_clip_frame(int i);
 constexpr exot::Box kDemoClipInit{32, 102, 56, 56};
 
@@ -42,11 +39,19 @@ std::vector<uint8_t> read_bytes(const std::string& path);
 void write_bytes(const std::string& path, const std::vector<uint8_t>& data);
 bool file_exists(const std::string& path);
 
-// max |a - b| and max |b|, for "error relative to the reference's scale" checks.
-double max_abs_diff(const float* a, const float* b, size_t n);
-double max_abs(const float* a, size_t n);
-
-// Runs a shell command, returns its exit status and (merged) output.
-int run(const std::string& cmd, std::string* output);
+// `part` occurs in `s` (error messages, command output).
+bool contains(const std::string& s, const std::string& part);
+// The message of the E that f() throws; "" when it throws none.
+template <typename E = std::runtime_error, typename F>
+std::string error_of(F&& f) {
+    try {
+        f();
+    } catch (const E& e) {
+        return e.what();
+    }
+    return "";
+}
+// All four coordinates equal, exactly.
+bool same_box(const exot::Box& a, const exot::Box& b);
 
 }  // namespace exot_test

@@ -3,8 +3,6 @@
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
-#include <unistd.h>
-
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -14,6 +12,7 @@
 #include <opencv2/videoio.hpp>
 #endif
 
+#include "tests/support/scratch_dir.h"
 #include "tests/support/test_support.h"
 #include "tracker/viz/bitmap_font.h"
 #include "tracker/viz/exit_plot.h"
@@ -28,12 +27,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// By value: a function-local static would be destroyed before the static Cleanup runs.
-std::string work_dir() { return exot_test::testdata_dir() + "/visualize_" + std::to_string(::getpid()); }
-
-struct Cleanup {
-    ~Cleanup() { fs::remove_all(work_dir()); }
-} cleanup;
+const exot_test::ScratchDir scratch("visualize");
 
 exot::Image blank(int w, int h, uint8_t v = 0) {
     exot::Image im;
@@ -58,16 +52,16 @@ int count_colour(const exot::Image& im, exot::Rgb c) {
 }  // namespace
 
 TEST_CASE("write_png round-trips exactly and names the path on failure") {
-    fs::create_directories(work_dir());
+    fs::create_directories(scratch.path());
     exot::Image im = blank(17, 9);
     for (size_t i = 0; i < im.rgb.size(); ++i) im.rgb[i] = uint8_t(i * 37 + 11);
-    const std::string path = work_dir() + "/round.png";
+    const std::string path = scratch.path() + "/round.png";
     exot::write_png(path, im);
     const exot::Image back = exot::load_image(path);
     CHECK(back.width == 17);
     CHECK(back.height == 9);
     CHECK(back.rgb == im.rgb);
-    const std::string bad = work_dir() + "/no/such/folder/x.png";
+    const std::string bad = scratch.path() + "/no/such/folder/x.png";
     try {
         exot::write_png(bad, im);
         FAIL("no error");
@@ -191,7 +185,7 @@ TEST_CASE("annotated frames: green box while in view, red on exit") {
 }
 
 TEST_CASE("Visualizer writes numbered PNG frames and the exit plot into a folder") {
-    const std::string out = work_dir() + "/vis_folder";
+    const std::string out = scratch.path() + "/vis_folder";
     exot::Visualizer vis(out, 0);
     CHECK_FALSE(vis.to_video());
     exot::FrameResult r;
@@ -222,8 +216,8 @@ TEST_CASE("Visualizer video output") {
     CHECK(exot::is_video_file_name("x.avi"));
     CHECK_FALSE(exot::is_video_file_name("x.mkv"));
     CHECK_FALSE(exot::is_video_file_name("mp4"));
-    fs::create_directories(work_dir());
-    const std::string out = work_dir() + "/annotated.avi";
+    fs::create_directories(scratch.path());
+    const std::string out = scratch.path() + "/annotated.avi";
 #if EXOT_TEST_VIDEOIO
     {
         exot::Visualizer vis(out, 12);
@@ -236,13 +230,13 @@ TEST_CASE("Visualizer video output") {
         }
         CHECK(vis.to_video());
         CHECK_THROWS_AS(vis.add(blank(32, 32), r, nullptr), std::invalid_argument);
-        CHECK(vis.finish(0.5) == work_dir() + "/annotated_exit_plot.png");
+        CHECK(vis.finish(0.5) == scratch.path() + "/annotated_exit_plot.png");
     }
     cv::VideoCapture cap(out, cv::CAP_FFMPEG);
     REQUIRE(cap.isOpened());
     CHECK(int(cap.get(cv::CAP_PROP_FRAME_COUNT)) == 5);
-    CHECK(fs::exists(work_dir() + "/annotated_exit_plot.png"));
-    CHECK_THROWS_AS(exot::Visualizer(work_dir() + "/missing/dir/x.mp4", 10), std::runtime_error);
+    CHECK(fs::exists(scratch.path() + "/annotated_exit_plot.png"));
+    CHECK_THROWS_AS(exot::Visualizer(scratch.path() + "/missing/dir/x.mp4", 10), std::runtime_error);
 #else
     try {
         exot::Visualizer vis(out, 12);

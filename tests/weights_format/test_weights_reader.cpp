@@ -8,38 +8,18 @@
 #include <limits>
 
 #include "tests/support/test_support.h"
+#include "tests/support/weights_bytes.h"
 #include "tracker/model/model_config.h"
 #include "tracker/model/param_spec.h"
 #include "weights_format/weights_file.h"
 
 using namespace exot;
 using exot_test::read_bytes;
+using exot_test::tiny_weights_path;
 using exot_test::write_bytes;
+using namespace exot_test::weights_bytes;
 
 namespace {
-
-std::string tiny() { return exot_test::testdata_dir() + "/tiny.exot"; }
-
-template <typename T>
-T get(const std::vector<uint8_t>& b, size_t off) {
-    T v;
-    std::memcpy(&v, b.data() + off, sizeof v);
-    return v;
-}
-template <typename T>
-void put(std::vector<uint8_t>& b, size_t off, T v) {
-    std::memcpy(b.data() + off, &v, sizeof v);
-}
-
-// Header fields (FORMAT.md).
-size_t table_off(const std::vector<uint8_t>& b) { return get<uint64_t>(b, 40); }
-size_t data_off(const std::vector<uint8_t>& b) { return get<uint64_t>(b, 56); }
-size_t entry(const std::vector<uint8_t>& b, size_t i) { return table_off(b) + 128 * i; }
-
-void fix_table_crc(std::vector<uint8_t>& b) {
-    const uint64_t n = get<uint64_t>(b, 48);
-    put<uint32_t>(b, 76, crc32(b.data() + table_off(b), n * 128));
-}
 
 // Loads the mutated bytes and returns the error message ("" if accepted, config and shapes included).
 std::string load_error(const std::vector<uint8_t>& bytes) {
@@ -62,7 +42,7 @@ bool contains(const std::string& s, const std::string& part) { return s.find(par
 }  // namespace
 
 TEST_CASE("a good file loads and every tensor is where the table says") {
-    WeightsFile f(tiny());
+    WeightsFile f(tiny_weights_path());
     const ExotConfig cfg = parse_exot_config(f.config());
     check_params(f, cfg);
     CHECK(cfg.hidden_dim == 32);
@@ -80,7 +60,7 @@ TEST_CASE("missing and empty files") {
 }
 
 TEST_CASE("truncated at any point") {
-    const std::vector<uint8_t> good = read_bytes(tiny());
+    const std::vector<uint8_t> good = read_bytes(tiny_weights_path());
     for (size_t cut : {size_t(1), size_t(64), size_t(127), size_t(128), size_t(300), table_off(good) + 5,
                        data_off(good), data_off(good) + 1000, good.size() / 2, good.size() - 1}) {
         std::vector<uint8_t> b(good.begin(), good.begin() + static_cast<long>(cut));
@@ -91,41 +71,41 @@ TEST_CASE("truncated at any point") {
 }
 
 TEST_CASE("bad magic and version") {
-    std::vector<uint8_t> b = read_bytes(tiny());
+    std::vector<uint8_t> b = read_bytes(tiny_weights_path());
     b[0] = 'X';
     CHECK(contains(load_error(b), "bad magic"));
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     put<uint32_t>(b, 8, 7);
     CHECK(contains(load_error(b), "unsupported version 7"));
 }
 
 TEST_CASE("sections and offsets past the end") {
-    std::vector<uint8_t> b = read_bytes(tiny());
+    std::vector<uint8_t> b = read_bytes(tiny_weights_path());
     put<uint64_t>(b, 32, uint64_t(1) << 62);  // config size overflowing
     CHECK(contains(load_error(b), "config section"));
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     put<uint64_t>(b, 48, 1000000);  // tensor count
     CHECK(contains(load_error(b), "implausible tensor count"));
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     put<uint64_t>(b, entry(b, 3) + 104, get<uint64_t>(b, 64));  // tensor offset = data size
     fix_table_crc(b);
     CHECK(contains(load_error(b), "past the end of the data section"));
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     put<uint64_t>(b, entry(b, 3) + 104, ~uint64_t(0) - 63);  // huge, aligned offset: overflow-safe
     fix_table_crc(b);
     CHECK(contains(load_error(b), "past the end"));
 }
 
 TEST_CASE("table edits are caught by the table checksum") {
-    std::vector<uint8_t> b = read_bytes(tiny());
+    std::vector<uint8_t> b = read_bytes(tiny_weights_path());
     b[entry(b, 2) + 90] ^= 1;  // a dimension, without fixing the checksum
     CHECK(contains(load_error(b), "table checksum mismatch"));
 }
 
 TEST_CASE("wrong shape for the config") {
-    std::vector<uint8_t> b = read_bytes(tiny());
+    std::vector<uint8_t> b = read_bytes(tiny_weights_path());
     // bottleneck.bias [32] -> [2,16]: same bytes, consistent table, but not what the config implies.
-    const WeightsFile f(tiny());
+    const WeightsFile f(tiny_weights_path());
     size_t idx = 0;
     while (f.tensors()[idx].name != "bottleneck.bias") ++idx;
     put<uint32_t>(b, entry(b, idx) + 84, 2);
@@ -135,14 +115,14 @@ TEST_CASE("wrong shape for the config") {
     const std::string m = load_error(b);
     CHECK(contains(m, "tensor 'bottleneck.bias' has shape [2,16], the config implies [32]"));
     // nbytes inconsistent with the shape
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     put<uint64_t>(b, entry(b, idx) + 112, 4);
     fix_table_crc(b);
     CHECK(contains(load_error(b), "does not match shape"));
 }
 
 TEST_CASE("flipped data byte is caught by the tensor checksum") {
-    std::vector<uint8_t> b = read_bytes(tiny());
+    std::vector<uint8_t> b = read_bytes(tiny_weights_path());
     const size_t off = data_off(b) + get<uint64_t>(b, entry(b, 5) + 104) + 3;
     b[off] ^= 0x10;
     CHECK(contains(load_error(b), "checksum mismatch (corrupt data)"));
@@ -150,7 +130,7 @@ TEST_CASE("flipped data byte is caught by the tensor checksum") {
 
 TEST_CASE("NaN and Inf weights") {
     for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
-        std::vector<uint8_t> b = read_bytes(tiny());
+        std::vector<uint8_t> b = read_bytes(tiny_weights_path());
         const size_t e = entry(b, 0);  // conv1.weight, float32
         const size_t off = data_off(b) + get<uint64_t>(b, e + 104);
         put<float>(b, off + 4 * 10, bad);
@@ -162,7 +142,7 @@ TEST_CASE("NaN and Inf weights") {
 }
 
 TEST_CASE("config errors") {
-    std::vector<uint8_t> b = read_bytes(tiny());
+    std::vector<uint8_t> b = read_bytes(tiny_weights_path());
     const size_t cfg_off = get<uint64_t>(b, 24), cfg_size = get<uint64_t>(b, 32);
     std::string text(reinterpret_cast<const char*>(b.data() + cfg_off), cfg_size);
     const size_t p = text.find("num_heads = 4");
@@ -176,8 +156,8 @@ TEST_CASE("config errors") {
 }
 
 TEST_CASE("a buffer in memory reads like the file") {
-    const std::vector<uint8_t> b = read_bytes(tiny());
-    const WeightsFile mapped(tiny());
+    const std::vector<uint8_t> b = read_bytes(tiny_weights_path());
+    const WeightsFile mapped(tiny_weights_path());
     const WeightsFile copy(b.data(), b.size(), "in-memory");
     REQUIRE(copy.tensors().size() == mapped.tensors().size());
     for (size_t i = 0; i < copy.tensors().size(); ++i) {
@@ -197,12 +177,12 @@ TEST_CASE("a buffer in memory reads like the file") {
 }
 
 TEST_CASE("names and config text with control characters keep messages on one line") {
-    std::vector<uint8_t> b = read_bytes(tiny());
+    std::vector<uint8_t> b = read_bytes(tiny_weights_path());
     b[entry(b, 2) + 3] = '\n';  // a tensor name with a line break
     fix_table_crc(b);
     CHECK(contains(load_error(b), "tensor #2: name has a control character"));
 
-    b = read_bytes(tiny());
+    b = read_bytes(tiny_weights_path());
     const size_t cfg_off = get<uint64_t>(b, 24), cfg_size = get<uint64_t>(b, 32);
     std::string text(reinterpret_cast<const char*>(b.data() + cfg_off), cfg_size);
     const size_t p = text.find("num_heads = 4");
