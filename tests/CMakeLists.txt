@@ -20,16 +20,18 @@ target_compile_definitions(exot_test_support PUBLIC
   EXOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" EXOT_BINARY_DIR="${CMAKE_BINARY_DIR}"
   EXOT_TESTDATA_DIR="${EXOT_TESTDATA}" EXOT_PYTHON="${SYSTEM_PYTHON}")
 
+# A test running tests/tools/SCRIPT with bash and the system Python in $EXOT_PYTHON.
+function(exot_script_test name script)
+  add_test(NAME ${name}
+    COMMAND ${CMAKE_COMMAND} -E env EXOT_PYTHON=${SYSTEM_PYTHON} bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/${script} ${ARGN})
+endfunction()
+
 # Writes testdata/seed1.pth.tar (fixtures' gen_weights.py) and testdata/seed1.exot (our converter).
-add_test(NAME make_seed1_weights
-  COMMAND ${CMAKE_COMMAND} -E env EXOT_PYTHON=${SYSTEM_PYTHON}
-          bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/make_seed1_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
+exot_script_test(make_seed1_weights make_seed1_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
 set_tests_properties(make_seed1_weights PROPERTIES FIXTURES_SETUP seed1 SKIP_RETURN_CODE 77 TIMEOUT 600)
 
 # Writes testdata/tiny.exot: a small seeded model for the unit tests (no fixtures needed).
-add_test(NAME make_tiny_weights
-  COMMAND ${CMAKE_COMMAND} -E env EXOT_PYTHON=${SYSTEM_PYTHON}
-          bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/make_tiny_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
+exot_script_test(make_tiny_weights make_tiny_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
 set_tests_properties(make_tiny_weights PROPERTIES FIXTURES_SETUP tiny TIMEOUT 300)
 
 # The converter: bit-exact round trip of seed 1 and refusal of bad checkpoints.
@@ -97,11 +99,7 @@ endif()
 
 # The demo model's training code: its PyTorch model against the upstream reference (seed 1),
 # and a toy-size run of tools/train_demo.py whose output the engine loads and tracks with.
-add_test(NAME torch_model_parity
-  COMMAND ${CMAKE_COMMAND} -E env EXOT_PYTHON=${SYSTEM_PYTHON}
-          bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/torch_model_parity.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
+exot_script_test(torch_model_parity torch_model_parity.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
 set_tests_properties(torch_model_parity PROPERTIES FIXTURES_REQUIRED seed1 SKIP_RETURN_CODE 77 TIMEOUT 300)
-add_test(NAME train_demo_smoke
-  COMMAND ${CMAKE_COMMAND} -E env EXOT_PYTHON=${SYSTEM_PYTHON}
-          bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/train_demo_smoke.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA}/train_smoke $<TARGET_FILE:exot>)
+exot_script_test(train_demo_smoke train_demo_smoke.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA}/train_smoke $<TARGET_FILE:exot>)
 set_tests_properties(train_demo_smoke PROPERTIES TIMEOUT 600)

@@ -8,6 +8,7 @@
 #include <doctest/doctest.h>
 
 #include <sys/wait.h>
+
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -43,7 +44,7 @@ struct Outcome {
 Outcome run_exot(const std::string& args) {
     fs::create_directories(scratch.path());
     const std::string err_path = scratch.path() + "/stderr.txt";
-    const std::string cmd = shell_quote(exot_test::exot_bin()) + " " + args + " >/dev/null 2>" + shell_quote(err_path);
+    const std::string cmd = quoted(exot_test::exot_bin()) + " " + args + " >/dev/null 2>" + quoted(err_path);
     const int st = std::system(cmd.c_str());
     Outcome o;
     // sh reports a child killed by signal N as exit status 128 + N.
@@ -67,8 +68,8 @@ Outcome expect_failure(const std::string& args, int code, const std::string& par
 }
 
 std::string track_args(const std::string& weights, const std::string& frames, const std::string& init = "32,102,56,56") {
-    return "track --weights " + shell_quote(weights) + " --frames " + shell_quote(frames) + " --init " + shell_quote(init) +
-           " --threads 1 --quiet --out " + shell_quote(scratch.path() + "/results.tsv");
+    return "track --weights " + quoted(weights) + " --frames " + quoted(frames) + " --init " + quoted(init) +
+           " --threads 1 --quiet --out " + quoted(scratch.path() + "/results.tsv");
 }
 
 // --- weights mutations (FORMAT.md offsets) ------------------------------------------------
@@ -168,8 +169,8 @@ std::vector<std::vector<std::string>> read_results(const std::string& path) {
 
 std::vector<std::vector<std::string>> track_ok(const std::string& frames, const std::string& out_name) {
     const std::string out = scratch.path() + "/" + out_name;
-    const Outcome o = run_exot("track --weights " + shell_quote(tiny_weights_path()) + " --frames " + shell_quote(frames) +
-                           " --init 32,102,56,56 --threads 1 --quiet --out " + shell_quote(out));
+    const Outcome o = run_exot("track --weights " + quoted(tiny_weights_path()) + " --frames " + quoted(frames) +
+                           " --init 32,102,56,56 --threads 1 --quiet --out " + quoted(out));
     INFO("stderr: " << o.err);
     REQUIRE(o.code == 0);
     CHECK(o.err.empty());
@@ -180,11 +181,12 @@ std::vector<std::vector<std::string>> track_ok(const std::string& frames, const 
 
 TEST_CASE("weights: missing, empty, not a file") {
     REQUIRE(exot_test::file_exists(tiny_weights_path()));
-    expect_failure(track_args(scratch.path() + "/none.exot", demo_clip_dir()), 1, "none.exot: cannot open: No such file");
+    expect_failure(track_args(scratch.path() + "/none.exot", demo_clip_dir()), 1,
+                   "none.exot: cannot open: No such file");
     expect_bad_weights("empty.exot", {}, "file is empty");
     fs::create_directories(scratch.path() + "/dir.exot");
     expect_failure(track_args(scratch.path() + "/dir.exot", demo_clip_dir()), 1, "dir.exot: not a regular file");
-    expect_failure("info " + shell_quote(scratch.path() + "/none.exot"), 1, "cannot open");
+    expect_failure("info " + quoted(scratch.path() + "/none.exot"), 1, "cannot open");
 }
 
 TEST_CASE("weights: truncated at many points") {
@@ -330,11 +332,13 @@ TEST_CASE("init box") {
     expect_failure(track_args(w, f, "0,0,1e6,1e6"), 1, "larger than 131072");
     // No --init and no init.txt beside the frames: usage; a garbled init.txt: the file is named.
     const std::string d = rgb_clip("no_init", 2);
-    expect_failure("track --weights " + shell_quote(w) + " --frames " + shell_quote(d) + " --out " + shell_quote(scratch.path() + "/r.tsv"), 2,
-                   "--init x,y,w,h is required");
+    expect_failure(
+        "track --weights " + quoted(w) + " --frames " + quoted(d) + " --out " + quoted(scratch.path() + "/r.tsv"), 2,
+        "--init x,y,w,h is required");
     std::ofstream(d + "/init.txt") << "1,2,three,4\n";
-    expect_failure("track --weights " + shell_quote(w) + " --frames " + shell_quote(d) + " --out " + shell_quote(scratch.path() + "/r.tsv"), 2,
-                   "init.txt must be a finite number, got 'three'");
+    expect_failure(
+        "track --weights " + quoted(w) + " --frames " + quoted(d) + " --out " + quoted(scratch.path() + "/r.tsv"), 2,
+        "init.txt must be a finite number, got 'three'");
 }
 
 TEST_CASE("frames: missing, empty, unreadable") {
@@ -484,9 +488,9 @@ TEST_CASE("bad option values and usage") {
     expect_failure(base + " --bogus", 2, "unknown option --bogus");
     expect_failure(base + " --quiet=1", 2, "--quiet takes no value");
     expect_failure(base + " --epsilon", 2, "--epsilon needs a value");
-    expect_failure("track --frames " + shell_quote(demo_clip_dir()) + " --out x.tsv", 2, "--weights is required");
-    expect_failure("track --weights " + shell_quote(tiny_weights_path()) + " --frames " + shell_quote(demo_clip_dir()) + " --init 32,102,56,56 --out " +
-                       shell_quote(scratch.path() + "/missing_dir/r.tsv"),
+    expect_failure("track --frames " + quoted(demo_clip_dir()) + " --out x.tsv", 2, "--weights is required");
+    expect_failure("track --weights " + quoted(tiny_weights_path()) + " --frames " + quoted(demo_clip_dir()) +
+                       " --init 32,102,56,56 --out " + quoted(scratch.path() + "/missing_dir/r.tsv"),
                    1, "missing_dir/r.tsv: cannot create");
     expect_failure("frobnicate", 2, "unknown command 'frobnicate'");
     const Outcome none = run_exot("");

@@ -77,9 +77,9 @@ TEST_CASE("calibrate writes the options file and track --config applies it") {
     REQUIRE(exot_test::file_exists(tiny_weights_path()));
     const std::string seq = make_sequence(), cfg = scratch.path() + "/options.txt";
     std::string out;
-    int rc = run_exot("calibrate --weights " + shell_quote(tiny_weights_path()) + " --data " + shell_quote(seq) +
-                     " --epsilons 0.01,0.02 --exit-window 5 --threads 1 --out " + shell_quote(cfg),
-                 &out);
+    int rc = run_exot("calibrate --weights " + quoted(tiny_weights_path()) + " --data " + quoted(seq) +
+                          " --epsilons 0.01,0.02 --exit-window 5 --threads 1 --out " + quoted(cfg),
+                      &out);
     INFO(out);
     REQUIRE(rc == 0);
     CHECK(contains(out, "on 1 sequences: 43 frames tracked after initialisation, 37 visible, 6 absent"));
@@ -96,9 +96,9 @@ TEST_CASE("calibrate writes the options file and track --config applies it") {
 
     // track picks every value up ...
     const std::string res = scratch.path() + "/results.tsv";
-    const std::string track = "track --weights " + shell_quote(tiny_weights_path()) + " --frames " + shell_quote(seq) + " --init " +
-                              std::to_string(object_x(0)) + "," + std::to_string(object_y(0)) + ",24,24 --threads 1 "
-                              "--quiet --out " + shell_quote(res) + " --config " + shell_quote(cfg);
+    const std::string track = "track --weights " + quoted(tiny_weights_path()) + " --frames " + quoted(seq) +
+                              " --init " + std::to_string(object_x(0)) + "," + std::to_string(object_y(0)) +
+                              ",24,24 --threads 1 --quiet --out " + quoted(res) + " --config " + quoted(cfg);
     rc = run_exot(track, &out);
     REQUIRE(rc == 0);
     char expect[160];
@@ -124,9 +124,9 @@ TEST_CASE("calibrate writes the options file and track --config applies it") {
 TEST_CASE("calibrate --halve halves the best epsilon; --data repeats") {
     const std::string seq = make_sequence(), cfg = scratch.path() + "/halved.txt";
     std::string out;
-    const int rc = run_exot("calibrate --weights " + shell_quote(tiny_weights_path()) + " --data " + shell_quote(seq) + " --data " + shell_quote(seq) +
-                           " --epsilons 0.02 --halve --threads 1 --out " + shell_quote(cfg),
-                       &out);
+    const int rc = run_exot("calibrate --weights " + quoted(tiny_weights_path()) + " --data " + quoted(seq) +
+                                " --data " + quoted(seq) + " --epsilons 0.02 --halve --threads 1 --out " + quoted(cfg),
+                            &out);
     REQUIRE(rc == 0);
     CHECK(contains(out, "on 2 sequences"));
     CHECK(contains(out, "epsilon* = 0.01 (best 0.02, halved"));
@@ -139,30 +139,30 @@ TEST_CASE("calibrate --halve halves the best epsilon; --data repeats") {
 TEST_CASE("calibrate and track --config reject bad input") {
     const std::string seq = make_sequence();
     std::string out;
-    const std::string w = " --weights " + shell_quote(tiny_weights_path());
+    const std::string w = " --weights " + quoted(tiny_weights_path());
     CHECK(run_exot("calibrate" + w, &out) == 2);
     CHECK(contains(out, "--data DIR is required"));
-    CHECK(run_exot("calibrate --data " + shell_quote(seq), &out) == 2);
+    CHECK(run_exot("calibrate --data " + quoted(seq), &out) == 2);
     CHECK(contains(out, "--weights is required"));
-    CHECK(run_exot("calibrate" + w + " --data " + shell_quote(seq) + " --epsilons 0.01,abc", &out) == 2);
+    CHECK(run_exot("calibrate" + w + " --data " + quoted(seq) + " --epsilons 0.01,abc", &out) == 2);
     CHECK(contains(out, "--epsilons must be a finite number, got 'abc'"));
-    CHECK(run_exot("calibrate" + w + " --data " + shell_quote(seq) + " --epsilons ''", &out) == 2);
-    CHECK(run_exot("calibrate" + w + " --data " + shell_quote(seq) + " --epsilons 0.01,", &out) == 2);
-    CHECK(run_exot("calibrate" + w + " --data " + shell_quote(seq) + " --epsilons=-0.01", &out) == 2);
+    CHECK(run_exot("calibrate" + w + " --data " + quoted(seq) + " --epsilons ''", &out) == 2);
+    CHECK(run_exot("calibrate" + w + " --data " + quoted(seq) + " --epsilons 0.01,", &out) == 2);
+    CHECK(run_exot("calibrate" + w + " --data " + quoted(seq) + " --epsilons=-0.01", &out) == 2);
     CHECK(contains(out, "must be >= 0"));
-    CHECK(run_exot("calibrate" + w + " --data " + shell_quote(seq) + " --bogus 1", &out) == 2);
-    CHECK(run_exot("calibrate" + w + " --data " + shell_quote(seq) + " --threads 0", &out) == 2);
-    CHECK(run_exot("calibrate" + w + " --data " + shell_quote(scratch.path() + "/missing"), &out) == 1);
+    CHECK(run_exot("calibrate" + w + " --data " + quoted(seq) + " --bogus 1", &out) == 2);
+    CHECK(run_exot("calibrate" + w + " --data " + quoted(seq) + " --threads 0", &out) == 2);
+    CHECK(run_exot("calibrate" + w + " --data " + quoted(scratch.path() + "/missing"), &out) == 1);
     CHECK(contains(out, "folder not found"));
     CHECK(run_exot("calibrate --help", &out) == 0);
     CHECK(contains(out, "--halve"));
 
-    const std::string track = "track" + w + " --frames " + shell_quote(seq) + " --init 20,40,24,24 --quiet --out " +
-                              shell_quote(scratch.path() + "/r.tsv");
-    CHECK(run_exot(track + " --config " + shell_quote(scratch.path() + "/none.txt"), &out) == 1);
+    const std::string track = "track" + w + " --frames " + quoted(seq) + " --init 20,40,24,24 --quiet --out " +
+                              quoted(scratch.path() + "/r.tsv");
+    CHECK(run_exot(track + " --config " + quoted(scratch.path() + "/none.txt"), &out) == 1);
     CHECK(contains(out, "cannot open the options file"));
     const std::string bad = scratch.path() + "/bad_options.txt";
     std::ofstream(bad) << "odin_epsilon = 0.01\nthreshold = 3\n";
-    CHECK(run_exot(track + " --config " + shell_quote(bad), &out) == 1);
+    CHECK(run_exot(track + " --config " + quoted(bad), &out) == 1);
     CHECK(contains(out, ":2: unknown key 'threshold'"));
 }

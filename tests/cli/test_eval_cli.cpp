@@ -107,7 +107,9 @@ std::string without_timing(const std::string& json) {
     return o;
 }
 
-const std::string eval_base() { return "eval --weights " + shell_quote(tiny_weights_path()) + " --dataset trek150 --root " + shell_quote(trek_root()); }
+const std::string eval_base() {
+    return "eval --weights " + quoted(tiny_weights_path()) + " --dataset trek150 --root " + quoted(trek_root());
+}
 
 }  // namespace
 
@@ -115,7 +117,7 @@ TEST_CASE("eval writes toolkit-format results and a JSON summary that matches th
     REQUIRE(exot_test::file_exists(tiny_weights_path()));
     const std::string out1 = scratch.path() + "/out1", json1 = scratch.path() + "/s1.json";
     std::string log;
-    int rc = run_exot(eval_base() + " --out " + shell_quote(out1) + " --threads 1 --json " + shell_quote(json1), &log);
+    int rc = run_exot(eval_base() + " --out " + quoted(out1) + " --threads 1 --json " + quoted(json1), &log);
     INFO(log);
     REQUIRE(rc == 0);
     CHECK(contains(log, "STARK (conf > 0.5)"));
@@ -193,7 +195,7 @@ TEST_CASE("eval writes toolkit-format results and a JSON summary that matches th
 
     // Two child processes writing into another folder: the same files and the same summary.
     const std::string out2 = scratch.path() + "/out2", json2 = scratch.path() + "/s2.json";
-    rc = run_exot(eval_base() + " --out " + shell_quote(out2) + " --jobs 2 --threads 2 --json " + shell_quote(json2), &log);
+    rc = run_exot(eval_base() + " --out " + quoted(out2) + " --jobs 2 --threads 2 --json " + quoted(json2), &log);
     REQUIRE(rc == 0);
     CHECK(contains(log, "(2 jobs)"));
     const std::string j2 = slurp(json2);
@@ -205,7 +207,8 @@ TEST_CASE("eval writes toolkit-format results and a JSON summary that matches th
     // --resume keeps complete results (no tracking) and re-runs a sequence whose files are partial.
     std::ofstream(out2 + "/seqB_scores.txt", std::ios::trunc) << "# truncated\n0.5,0,0,0,0\n";
     const std::string json3 = scratch.path() + "/s3.json";
-    rc = run_exot(eval_base() + " --out " + shell_quote(out2) + " --threads 1 --resume --no-plots --json " + shell_quote(json3), &log);
+    rc = run_exot(eval_base() + " --out " + quoted(out2) + " --threads 1 --resume --no-plots --json " + quoted(json3),
+                  &log);
     REQUIRE(rc == 0);
     CHECK(contains(log, "tracked 1 sequences"));
     CHECK(contains(log, "1 reused (--resume)"));
@@ -215,11 +218,11 @@ TEST_CASE("eval writes toolkit-format results and a JSON summary that matches th
 TEST_CASE("eval --upstream-compatible counts absent frames as P_norm hits; --sequences selects") {
     const std::string out = scratch.path() + "/out_up", json = scratch.path() + "/up.json";
     std::string log;
-    const int rc = run_exot(eval_base() + " --out " + shell_quote(out) +
-                           " --threads 1 --sequences seqB --no-plots --upstream-compatible"
-                           " --json " +
-                           shell_quote(json),
-                       &log);
+    const int rc = run_exot(eval_base() + " --out " + quoted(out) +
+                                " --threads 1 --sequences seqB --no-plots --upstream-compatible"
+                                " --json " +
+                                quoted(json),
+                            &log);
     REQUIRE(rc == 0);
     CHECK(contains(log, "upstream-compatible computations"));
     CHECK_FALSE(fs::exists(out + "/seqA.txt"));
@@ -239,8 +242,9 @@ TEST_CASE("eval --upstream-compatible counts absent frames as P_norm hits; --seq
 TEST_CASE("eval --dataset rmot evaluates the auto and human splits") {
     const std::string out = scratch.path() + "/out_rmot", json = scratch.path() + "/rmot.json";
     std::string log;
-    int rc = run_exot("eval --weights " + shell_quote(tiny_weights_path()) + " --dataset rmot --root " + shell_quote(rmot_root()) + " --out " + shell_quote(out) +
-                     " --threads 1 --no-plots --json " + shell_quote(json),
+    int rc =
+        run_exot("eval --weights " + quoted(tiny_weights_path()) + " --dataset rmot --root " + quoted(rmot_root()) +
+                     " --out " + quoted(out) + " --threads 1 --no-plots --json " + quoted(json),
                  &log);
     REQUIRE(rc == 0);
     CHECK(contains(log, "[auto] 1 sequences"));
@@ -259,9 +263,9 @@ TEST_CASE("eval --dataset rmot evaluates the auto and human splits") {
     CHECK(slurp(out + "/auto/robot1.txt").substr(0, 32) == "23.0000,25.0000,16.0000,16.0000\n");
 
     // One split alone, by its folder.
-    rc = run_exot("eval --weights " + shell_quote(tiny_weights_path()) + " --dataset rmot --root " + shell_quote(rmot_root() + "/auto") + " --out " +
-                 shell_quote(out + "/only") + " --threads 1 --no-plots",
-             &log);
+    rc = run_exot("eval --weights " + quoted(tiny_weights_path()) + " --dataset rmot --root " +
+                      quoted(rmot_root() + "/auto") + " --out " + quoted(out + "/only") + " --threads 1 --no-plots",
+                  &log);
     REQUIRE(rc == 0);
     CHECK(exot_test::file_exists(out + "/only/robot1.txt"));
     CHECK(slurp(out + "/only/robot1.txt") == slurp(out + "/auto/robot1.txt"));
@@ -270,19 +274,19 @@ TEST_CASE("eval --dataset rmot evaluates the auto and human splits") {
 // (Each start of the binary costs about a second on a loaded machine, so only a few.)
 TEST_CASE("eval rejects bad usage with exit code 2") {
     std::string out;
-    const std::string w = " --weights " + shell_quote(tiny_weights_path()), o = " --out " + shell_quote(scratch.path() + "/bad");
-    const std::string ok = "eval" + w + " --dataset trek150 --root " + shell_quote(trek_root()) + o;
+    const std::string w = " --weights " + quoted(tiny_weights_path()), o = " --out " + quoted(scratch.path() + "/bad");
+    const std::string ok = "eval" + w + " --dataset trek150 --root " + quoted(trek_root()) + o;
     CHECK(run_exot("eval", &out) == 2);
-    CHECK(run_exot("eval --dataset trek150 --root " + shell_quote(trek_root()) + o, &out) == 2);
+    CHECK(run_exot("eval --dataset trek150 --root " + quoted(trek_root()) + o, &out) == 2);
     CHECK(contains(out, "--weights is required"));
-    CHECK(run_exot("eval" + w + " --dataset otb --root " + shell_quote(trek_root()) + o, &out) == 2);
+    CHECK(run_exot("eval" + w + " --dataset otb --root " + quoted(trek_root()) + o, &out) == 2);
     CHECK(contains(out, "unknown dataset 'otb'"));
     CHECK(run_exot("eval" + w + " --dataset trek150" + o, &out) == 2);
     CHECK(run_exot(ok + " --jobs 0", &out) == 2);
     CHECK(run_exot(ok + " --sequences nosuch", &out) == 2);
     CHECK(contains(out, "no sequence named 'nosuch'"));
     CHECK(run_exot(ok + " --bogus", &out) == 2);
-    CHECK(run_exot("eval" + w + " --dataset trek150 --root " + shell_quote(scratch.path() + "/missing") + o, &out) == 1);
+    CHECK(run_exot("eval" + w + " --dataset trek150 --root " + quoted(scratch.path() + "/missing") + o, &out) == 1);
     CHECK(contains(out, "folder not found"));
     CHECK(run_exot("eval --help", &out) == 0);
     CHECK(contains(out, "--upstream-compatible"));

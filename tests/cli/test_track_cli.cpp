@@ -31,14 +31,14 @@ using namespace exot_test;
 const ScratchDir scratch("track_cli");
 
 std::string track_cmd(const std::string& args) {
-    return shell_quote(exot_test::exot_bin()) + " track --weights " + shell_quote(tiny_weights_path()) + " --threads 1 " + args;
+    return quoted(exot_test::exot_bin()) + " track --weights " + quoted(tiny_weights_path()) + " --threads 1 " + args;
 }
 
 // Runs `cmd` with stdout and stderr kept apart.
 int run_split(const std::string& cmd, std::string* out, std::string* err) {
     fs::create_directories(scratch.path());
     const std::string err_file = scratch.path() + "/stderr.txt";
-    const int rc = exot_test::run("(" + cmd + " 2>" + shell_quote(err_file) + ")", out);
+    const int rc = exot_test::run("(" + cmd + " 2>" + quoted(err_file) + ")", out);
     std::ifstream f(err_file);
     std::stringstream ss;
     ss << f.rdbuf();
@@ -59,7 +59,8 @@ TEST_CASE("--jsonl prints only JSON lines, one per frame, matching results.tsv")
     REQUIRE(exot_test::file_exists(tiny_weights_path()));
     const std::string tsv = scratch.path() + "/jsonl.tsv";
     std::string out, err;
-    const int rc = run_split(track_cmd("--frames " + shell_quote(demo_clip_dir()) + " --max-frames 12 --jsonl --out " + shell_quote(tsv)), &out, &err);
+    const int rc = run_split(
+        track_cmd("--frames " + quoted(demo_clip_dir()) + " --max-frames 12 --jsonl --out " + quoted(tsv)), &out, &err);
     INFO(err);
     REQUIRE(rc == 0);
     const std::vector<std::string> js = lines(out);
@@ -98,7 +99,9 @@ print('ok', len(objs))
     fs::create_directories(scratch.path());
     std::ofstream(scratch.path() + "/jsonl.txt") << out;
     std::string py;
-    const int prc = exot_test::run(shell_quote(EXOT_PYTHON) + " " + shell_quote(check) + " " + shell_quote(scratch.path() + "/jsonl.txt") + " " + shell_quote(tsv), &py);
+    const int prc = exot_test::run(
+        quoted(EXOT_PYTHON) + " " + quoted(check) + " " + quoted(scratch.path() + "/jsonl.txt") + " " + quoted(tsv),
+        &py);
     INFO(py);
     CHECK(prc == 0);
     CHECK(contains(py, "ok 12"));
@@ -107,7 +110,9 @@ print('ok', len(objs))
 TEST_CASE("--visualize writes annotated PNG frames and the exit plot with ground truth") {
     const std::string vis = scratch.path() + "/vis";
     std::string out, err;
-    const int rc = run_split(track_cmd("--frames " + shell_quote(demo_clip_dir()) + " --max-frames 6 --visualize " + shell_quote(vis) + " --quiet"), &out, &err);
+    const int rc = run_split(
+        track_cmd("--frames " + quoted(demo_clip_dir()) + " --max-frames 6 --visualize " + quoted(vis) + " --quiet"),
+        &out, &err);
     INFO(out << err);
     REQUIRE(rc == 0);
     CHECK(contains(out, "exit plot " + vis + "/exit_plot.png"));
@@ -150,8 +155,9 @@ TEST_CASE("a video file as input, and --visualize to a video") {
     }
     const std::string annotated = scratch.path() + "/annotated.mp4";
     std::string out, err;
-    int rc = run_split(track_cmd("--frames " + shell_quote(video) + " --init 32,102,56,56 --jsonl --visualize " + shell_quote(annotated)), &out,
-                       &err);
+    int rc = run_split(
+        track_cmd("--frames " + quoted(video) + " --init 32,102,56,56 --jsonl --visualize " + quoted(annotated)), &out,
+        &err);
     INFO(err);
     REQUIRE(rc == 0);
     CHECK(lines(out).size() == 8);
@@ -165,7 +171,7 @@ TEST_CASE("a video file as input, and --visualize to a video") {
     CHECK(exot_test::file_exists(scratch.path() + "/annotated_exit_plot.png"));
 
     // A video has no init.txt beside it.
-    rc = run_split(track_cmd("--frames " + shell_quote(video) + " --jsonl"), &out, &err);
+    rc = run_split(track_cmd("--frames " + quoted(video) + " --jsonl"), &out, &err);
     CHECK(rc == 2);
     CHECK(contains(err, "--init x,y,w,h is required for a video or a camera"));
 }
@@ -180,7 +186,7 @@ TEST_CASE("a corrupt frame stops the run naming it; what came before is kept") {
     fs::copy_file(demo_clip_dir() + "/init.txt", dir + "/init.txt");
     const std::string tsv = scratch.path() + "/corrupt.tsv";
     std::string out, err;
-    const int rc = run_split(track_cmd("--frames " + shell_quote(dir) + " --out " + shell_quote(tsv) + " --quiet"), &out, &err);
+    const int rc = run_split(track_cmd("--frames " + quoted(dir) + " --out " + quoted(tsv) + " --quiet"), &out, &err);
     CHECK(rc == 1);
     CHECK(contains(err, "frame_0003.png: cannot decode image"));
     std::ifstream f(tsv);
@@ -193,7 +199,7 @@ TEST_CASE("clear errors: empty folder, missing camera, bad usage") {
     const std::string empty = scratch.path() + "/empty";
     fs::create_directories(empty);
     std::string out, err;
-    CHECK(run_split(track_cmd("--frames " + shell_quote(empty) + " --init 1,1,5,5 --jsonl"), &out, &err) == 1);
+    CHECK(run_split(track_cmd("--frames " + quoted(empty) + " --init 1,1,5,5 --jsonl"), &out, &err) == 1);
     CHECK(contains(err, "no PNG or JPEG frames"));
     CHECK(out.empty());
 
@@ -202,27 +208,31 @@ TEST_CASE("clear errors: empty folder, missing camera, bad usage") {
     CHECK(contains(err, "/dev/video97"));
     CHECK(out.empty());
 
-    CHECK(run_split(track_cmd("--frames " + shell_quote(demo_clip_dir())), &out, &err) == 2);
+    CHECK(run_split(track_cmd("--frames " + quoted(demo_clip_dir())), &out, &err) == 2);
     CHECK(contains(err, "nothing to write"));
-    CHECK(run_split(track_cmd("--frames " + shell_quote(demo_clip_dir()) + " --camera 0 --jsonl"), &out, &err) == 2);
+    CHECK(run_split(track_cmd("--frames " + quoted(demo_clip_dir()) + " --camera 0 --jsonl"), &out, &err) == 2);
     CHECK(contains(err, "exactly one of --frames"));
     CHECK(run_split(track_cmd("--jsonl"), &out, &err) == 2);
-    CHECK(run_split(track_cmd("--frames " + shell_quote(demo_clip_dir()) + " --jsonl --max-frames 0"), &out, &err) == 2);
-    CHECK(run_split(track_cmd("--frames " + shell_quote(scratch.path() + "/nothing_here") + " --jsonl --init 1,1,5,5"), &out, &err) == 1);
+    CHECK(run_split(track_cmd("--frames " + quoted(demo_clip_dir()) + " --jsonl --max-frames 0"), &out, &err) == 2);
+    CHECK(run_split(track_cmd("--frames " + quoted(scratch.path() + "/nothing_here") + " --jsonl --init 1,1,5,5"), &out,
+                    &err) == 1);
     CHECK(contains(err, "no such folder or video file"));
 }
 
 TEST_CASE("--precision: bf16 never falls back silently; a bad value is a usage error") {
     std::string out, err;
-    CHECK(run_split(track_cmd("--frames " + shell_quote(demo_clip_dir()) + " --jsonl --max-frames 2 --precision fp16"), &out, &err) == 2);
+    CHECK(run_split(track_cmd("--frames " + quoted(demo_clip_dir()) + " --jsonl --max-frames 2 --precision fp16"), &out,
+                    &err) == 2);
     CHECK(contains(err, "--precision must be fp32 or bf16"));
     // With the ISA limited to AVX2 the bf16 kernels are unavailable on every CPU: an error naming why.
-    CHECK(run_split("EXOT_ISA=avx2 " + track_cmd("--frames " + shell_quote(demo_clip_dir()) + " --jsonl --max-frames 2 --precision bf16"),
+    CHECK(run_split("EXOT_ISA=avx2 " +
+                        track_cmd("--frames " + quoted(demo_clip_dir()) + " --jsonl --max-frames 2 --precision bf16"),
                     &out, &err) == 1);
     CHECK(contains(err, "precision bf16 needs"));
     CHECK(out.empty());
     if (exot::bf16_available()) {
-        CHECK(run_split(track_cmd("--frames " + shell_quote(demo_clip_dir()) + " --jsonl --max-frames 3 --precision bf16"), &out, &err) == 0);
+        CHECK(run_split(track_cmd("--frames " + quoted(demo_clip_dir()) + " --jsonl --max-frames 3 --precision bf16"),
+                        &out, &err) == 0);
         CHECK(lines(out).size() == 3);
         CHECK(contains(err, "bf16"));
     } else {

@@ -23,8 +23,8 @@
 #include "tests/support/stb_write.h"
 #include "tests/support/test_support.h"
 #include "tracker/io/frame_source.h"
-#include "tracker/io/opencv_image.h"
 #include "tracker/io/image_codec.h"
+#include "tracker/io/opencv_image.h"
 
 namespace fs = std::filesystem;
 
@@ -90,7 +90,8 @@ TEST_CASE("folder errors: empty folder, missing path, and a corrupt frame named 
     const std::string empty = scratch.fresh("empty");
     std::ofstream(empty + "/readme.txt") << "no frames here";
     CHECK(contains(error_of<std::exception>([&] { exot::make_frame_source(empty, -1); }), "no PNG or JPEG frames"));
-    CHECK(contains(error_of<std::exception>([&] { exot::make_frame_source(scratch.path() + "/missing", -1); }), "no such folder"));
+    CHECK(contains(error_of<std::exception>([&] { exot::make_frame_source(scratch.path() + "/missing", -1); }),
+                   "no such folder"));
 
     const std::string dir = scratch.fresh("corrupt");
     const auto rgb = pattern(8, 8, 3, 4);
@@ -219,7 +220,8 @@ TEST_CASE("a grayscale video reads back as RGB with equal channels") {
 TEST_CASE("empty and junk video files are clear errors naming the file") {
     const std::string dir = scratch.fresh("video_bad");
     std::ofstream(dir + "/zero.mp4");
-    CHECK(contains(error_of<std::exception>([&] { exot::make_frame_source(dir + "/zero.mp4", -1); }), "zero.mp4: video file is empty"));
+    CHECK(contains(error_of<std::exception>([&] { exot::make_frame_source(dir + "/zero.mp4", -1); }),
+                   "zero.mp4: video file is empty"));
     std::ofstream(dir + "/junk.mp4") << "definitely not a video container, just text";
     const std::string junk = error_of<std::exception>([&] { exot::make_frame_source(dir + "/junk.mp4", -1); });
     CHECK(contains(junk, "junk.mp4"));

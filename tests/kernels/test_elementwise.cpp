@@ -129,7 +129,8 @@ TEST_CASE("add, relu and scale_rows are exact on every ISA, including in place a
             for (const auto& shape : {std::pair<int64_t, int64_t>{1, 1}, {3, 17}, {7, 33}, {5, 256}, {600, 513}}) {
                 const int64_t rows = shape.first, C = shape.second;  // not a structured binding: INFO captures them
                 INFO("scale_rows isa=" << std::string(exot::isa_name(isa)) << " rows=" << rows << " C=" << C);
-                const std::vector<float> x = random_vec(size_t(rows * C), 3, -2, 2), s = random_vec(size_t(rows), 4, -2, 2);
+                const std::vector<float> x = random_vec(size_t(rows * C), 3, -2, 2),
+                                         s = random_vec(size_t(rows), 4, -2, 2);
                 std::vector<float> out(size_t(rows * C) + 1, 42.0f);
                 exot::scale_rows(rows, C, x.data(), s.data(), out.data());
                 bool ok = out[size_t(rows * C)] == 42.0f;

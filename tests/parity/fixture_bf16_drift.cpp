@@ -47,7 +47,7 @@ TEST_CASE("bf16 drift against fp32 on the fixture clip (replayed crops)") {
         return;
     }
     set_num_threads(std::min(2, hardware_threads()));
-    const ReferenceTable ref = read_reference_table(exot_test::fixtures_dir() + "/clip_a/reference/frames.tsv");
+    const ReferenceTable ref = exot_test::clip_a_reference_frames();
     REQUIRE(ref.rows.size() == 31);
     ExotTracker fp32(ExotWeights::load(exot_test::seed1_weights(), Precision::Fp32));
     ExotTracker bf16(ExotWeights::load(exot_test::seed1_weights(), Precision::Bf16));

@@ -28,7 +28,7 @@ using namespace exot;
 
 TEST_CASE("frame-1 tensors match the reference") {
     const std::string fx = exot_test::fixtures_dir();
-    const ReferenceTable ref = read_reference_table(fx + "/clip_a/reference/frames.tsv");
+    const ReferenceTable ref = exot_test::clip_a_reference_frames();
     TrackerOptions opt;
     opt.keep_intermediates = true;
     ExotTracker tracker(ExotWeights::load(exot_test::seed1_weights()), opt);

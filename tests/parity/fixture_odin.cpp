@@ -163,16 +163,15 @@ TEST_CASE("ODIN step on the reference's batch_feat") {
 }
 
 TEST_CASE("the tracker's ODIN step on frame 1 matches the reference") {
-    const std::string fx = exot_test::fixtures_dir();
-    const ReferenceTable frames = read_reference_table(fx + "/clip_a/reference/frames.tsv");
+    const ReferenceTable frames = exot_test::clip_a_reference_frames();
     TrackerOptions opt;
     opt.keep_intermediates = true;
     ExotTracker tracker(ExotWeights::load(exot_test::seed1_weights()), opt);
     CHECK(tracker.odin_step().grad == nullptr);
     const Box init = exot_test::clip_a_init_box();
-    tracker.initialize(load_image(fx + "/clip_a/frame_0000.png"), init);
+    tracker.initialize(load_image(exot_test::clip_a_frame_path(0)), init);
     const Box state{frames.at(0, "crop_x"), frames.at(0, "crop_y"), frames.at(0, "crop_w"), frames.at(0, "crop_h")};
-    const FrameResult r = tracker.track_from(load_image(fx + "/clip_a/frame_0001.png"), state, false);
+    const FrameResult r = tracker.track_from(load_image(exot_test::clip_a_frame_path(1)), state, false);
 
     // The end-to-end input differs from the reference's by the forward's rounding (~1e-6 relative),
     // so the frame's scores are held to 1e-4 relative.

@@ -25,7 +25,7 @@ double box_error(const FrameResult& r, const ReferenceTable& ref, size_t k) {
 }  // namespace
 
 TEST_CASE("replay: every frame agrees with the reference") {
-    const ReferenceTable ref = read_reference_table(exot_test::fixtures_dir() + "/clip_a/reference/frames.tsv");
+    const ReferenceTable ref = exot_test::clip_a_reference_frames();
     REQUIRE(ref.rows.size() == 31);
     auto weights = ExotWeights::load(exot_test::seed1_weights());
     ExotTracker tracker(weights);
@@ -34,7 +34,8 @@ TEST_CASE("replay: every frame agrees with the reference") {
     for (size_t k = 0; k < ref.rows.size(); ++k) {
         const int frame = static_cast<int>(ref.at(k, "frame"));
         const Box state{ref.at(k, "crop_x"), ref.at(k, "crop_y"), ref.at(k, "crop_w"), ref.at(k, "crop_h")};
-        const FrameResult r = tracker.track_from(load_image(exot_test::clip_a_frame_path(frame)), state, ref.at(k, "template_updated") != 0);
+        const FrameResult r = tracker.track_from(load_image(exot_test::clip_a_frame_path(frame)), state,
+                                                 ref.at(k, "template_updated") != 0);
         const double crop = weights->cfg.search_size / ref.at(k, "resize_factor");
         const double be = box_error(r, ref, k) / crop;
         const double ce = std::fabs(r.conf - ref.at(k, "conf_score"));
@@ -60,13 +61,14 @@ TEST_CASE("replay: every frame agrees with the reference") {
 }
 
 TEST_CASE("free-running: report how many frames agree") {
-    const ReferenceTable ref = read_reference_table(exot_test::fixtures_dir() + "/clip_a/reference/frames.tsv");
+    const ReferenceTable ref = exot_test::clip_a_reference_frames();
     auto weights = ExotWeights::load(exot_test::seed1_weights());
     ExotTracker tracker(weights);
     tracker.initialize(load_image(exot_test::clip_a_frame_path(0)), exot_test::clip_a_init_box());
     int agree = 0, updates_same = 0;
     for (size_t k = 0; k < ref.rows.size(); ++k) {
-        const FrameResult r = tracker.track(load_image(exot_test::clip_a_frame_path(static_cast<int>(ref.at(k, "frame")))));
+        const FrameResult r =
+            tracker.track(load_image(exot_test::clip_a_frame_path(static_cast<int>(ref.at(k, "frame")))));
         const double crop = weights->cfg.search_size / ref.at(k, "resize_factor");
         agree += box_error(r, ref, k) / crop <= 2e-4;
         updates_same += r.template_updated == (ref.at(k, "template_updated") != 0);

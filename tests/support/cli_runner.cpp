@@ -12,7 +12,7 @@ std::string exot_bin() {
     return (e && *e) ? e : std::string(EXOT_BINARY_DIR) + "/exot";
 }
 
-std::string shell_quote(const std::string& s) { return "'" + s + "'"; }
+std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
 int run(const std::string& cmd, std::string* output) {
     std::string full = cmd + " 2>&1";
@@ -28,7 +28,7 @@ int run(const std::string& cmd, std::string* output) {
 }
 
 int run_exot(const std::string& args, std::string* output) {
-    return run(shell_quote(exot_bin()) + " " + args, output);
+    return run(quoted(exot_bin()) + " " + args, output);
 }
 
 }  // namespace exot_test

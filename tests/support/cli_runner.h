@@ -9,7 +9,7 @@ namespace exot_test {
 std::string exot_bin();
 
 // 's' in single quotes for sh (the paths the tests make hold no quote).
-std::string shell_quote(const std::string& s);
+std::string quoted(const std::string& s);
 
 // Runs a shell command; returns its exit status (-1 when it did not exit) and its stdout and
 // stderr merged into *output.

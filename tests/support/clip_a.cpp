@@ -23,6 +23,10 @@ exot::Box clip_a_init_box() {
     return b;
 }
 
+exot::ReferenceTable clip_a_reference_frames() {
+    return exot::read_reference_table(fixtures_dir() + "/clip_a/reference/frames.tsv");
+}
+
 double box_distance(const exot::Box& a, const exot::Box& b) {
     return std::max({std::fabs(a.x - b.x), std::fabs(a.y - b.y), std::fabs(a.w - b.w), std::fabs(a.h - b.h)});
 }

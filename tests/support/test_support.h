@@ -1,7 +1,8 @@
 // Shared helpers for the tests: where the fixtures and generated test data live, the demo clip
-// and the tiny model, and reading and writing whole files. The other files here hold one
-// concept each: kernel_checks.h (ISAs, random inputs, error measures), cli_runner.h (running
-// the binary), scratch_dir.h, stb_write.h, weights_bytes.h (.exot bytes), clip_a.h (fixtures).
+// and the tiny model, reading and writing whole files, small comparisons. The other files here
+// hold one concept each: kernel_checks.h (ISAs, seeded inputs, error measures), cli_runner.h
+// (running the binary), scratch_dir.h, stb_write.h, weights_bytes.h (.exot bytes), clip_a.h
+// (the fixtures' sequence), synthetic_frames.h, position_encoding_reference.h.
 #pragma once
 
 #include <cstdint>

@@ -5,10 +5,7 @@ set -euo pipefail
 src=$1; out=$2
 fx=${EXOT_FIXTURES:-$src/../shared/fixtures}
 py=${EXOT_PYTHON:-/usr/bin/python3}
-if [ ! -f "$fx/gen_weights.py" ]; then
-  if [ "${EXOT_REQUIRE_FIXTURES:-0}" = 1 ]; then echo "fixtures missing at $fx" >&2; exit 1; fi
-  echo "skipped: shared fixtures not found at $fx"; exit 77
-fi
+. "$(dirname "$0")/skip_without_fixtures.sh" "$fx/gen_weights.py"
 mkdir -p "$out"
 if [ ! -f "$out/seed1.pth.tar" ]; then
   "$py" "$fx/gen_weights.py" --manifest "$fx/exot_st50_params.tsv" --seed 1 --out "$out/seed1.pth.tar.tmp"

@@ -6,8 +6,5 @@ set -euo pipefail
 src=$1; data=$2
 fx=${EXOT_FIXTURES:-$src/../shared/fixtures}
 py=${EXOT_PYTHON:-/usr/bin/python3}
-if [ ! -d "$fx/clip_a" ]; then
-  if [ "${EXOT_REQUIRE_FIXTURES:-0}" = 1 ]; then echo "fixtures missing at $fx" >&2; exit 1; fi
-  echo "skipped: shared fixtures not found at $fx"; exit 77
-fi
+. "$(dirname "$0")/skip_without_fixtures.sh" "$fx/clip_a"
 "$py" "$src/tools/check_torch_model.py" --fixtures "$fx" --checkpoint "$data/seed1.pth.tar"
