@@ -28,7 +28,7 @@ using exot_test::random_vec;
 void expect_close(const std::vector<float>& got, const std::vector<float>& ref, int64_t reduction,
                   const std::string& what) {
     exot_test::check_close_to_scale(got, ref, reduction, what);
-    REQUIRE(exot_test::all_finite(got));
+    for (float v : got) REQUIRE(std::isfinite(v));
 }
 
 struct PoolGuard {

@@ -22,12 +22,6 @@ using namespace exot_test;
 
 const ScratchDir scratch("dataset");
 
-void write_text(const std::string& path, const std::string& text) {
-    std::ofstream f(path, std::ios::trunc);
-    f << text;
-    REQUIRE(f.good());
-}
-
 void make_frames(const std::string& dir, int n, const char* ext = ".png") {
     fs::create_directories(dir);
     for (int i = 0; i < n; ++i) {

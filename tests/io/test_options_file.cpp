@@ -23,9 +23,7 @@ std::string path_for(const std::string& name) {
 
 std::string write_text(const std::string& name, const std::string& text) {
     const std::string p = path_for(name);
-    std::ofstream f(p, std::ios::trunc);
-    f << text;
-    REQUIRE(f.good());
+    exot_test::write_text(p, text);
     return p;
 }
 
@@ -78,23 +76,22 @@ TEST_CASE("options file: comments, blanks, spacing; missing keys keep the caller
 }
 
 TEST_CASE("options file: bad content is reported with file and line") {
-    auto has = [](const std::string& e, const std::string& part) { return e.find(part) != std::string::npos; };
     std::string e = error_of(write_text("unknown", "odin_epsilon = 0.01\nepsilon = 0.02\n"));
-    CHECK(has(e, ":2: unknown key 'epsilon'"));
+    CHECK(exot_test::contains(e, ":2: unknown key 'epsilon'"));
     e = error_of(write_text("twice", "exit_window = 3\nexit_window = 4\n"));
-    CHECK(has(e, ":2: 'exit_window' is set twice"));
+    CHECK(exot_test::contains(e, ":2: 'exit_window' is set twice"));
     e = error_of(write_text("noeq", "odin_epsilon 0.01\n"));
-    CHECK(has(e, ":1: expected 'key = value'"));
+    CHECK(exot_test::contains(e, ":1: expected 'key = value'"));
     e = error_of(write_text("neg", "odin_epsilon = -0.01\n"));
-    CHECK(has(e, ":1: odin_epsilon must be >= 0"));
+    CHECK(exot_test::contains(e, ":1: odin_epsilon must be >= 0"));
     e = error_of(write_text("nan", "exit_threshold = nan\n"));
-    CHECK(has(e, ":1: exit_threshold must be a finite number"));
+    CHECK(exot_test::contains(e, ":1: exit_threshold must be a finite number"));
     e = error_of(write_text("window", "exit_window = 2.5\n"));
-    CHECK(has(e, ":1: exit_window must be an integer"));
+    CHECK(exot_test::contains(e, ":1: exit_window must be an integer"));
     e = error_of(write_text("window0", "exit_window = 0\n"));
-    CHECK(has(e, ":1: exit_window must be an integer"));
+    CHECK(exot_test::contains(e, ":1: exit_window must be an integer"));
     e = error_of(write_text("empty_value", "exit_threshold =\n"));
-    CHECK(has(e, ":1: exit_threshold must be a finite number"));
+    CHECK(exot_test::contains(e, ":1: exit_threshold must be a finite number"));
     e = error_of(path_for("does_not_exist"));
-    CHECK(has(e, "cannot open the options file"));
+    CHECK(exot_test::contains(e, "cannot open the options file"));
 }

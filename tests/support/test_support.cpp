@@ -8,6 +8,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include <doctest/doctest.h>
+
 #include "tracker/io/image_codec.h"
 
 namespace exot_test {
@@ -41,6 +43,12 @@ void write_bytes(const std::string& path, const std::vector<uint8_t>& data) {
     std::ofstream f(path, std::ios::binary | std::ios::trunc);
     f.write(reinterpret_cast<const char*>(data.data()), static_cast<std::streamsize>(data.size()));
     if (!f) throw std::runtime_error("cannot write " + path);
+}
+
+void write_text(const std::string& path, const std::string& text) {
+    std::ofstream f(path, std::ios::trunc);
+    f << text;
+    REQUIRE(f.good());
 }
 
 std::vector<float> read_f32(const std::string& path) {
