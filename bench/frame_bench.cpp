@@ -26,7 +26,7 @@ FrameTimings time_frames(const std::shared_ptr<const ExotWeights>& weights, cons
     TrackerOptions opt;
     opt.odin = odin;
     opt.gemm_kernels = gemm_kernels;
-    ExotTracker tracker(weights, opt);
+    TrackingLoop tracker(weights, opt);
     tracker.initialize(frames[0], init);
     const int warm = 3;
     for (int i = 0; i < warm + count; ++i) {
@@ -56,7 +56,7 @@ PeakGflops measure_peak_gflops(int threads, Precision precision) {
     p.avx2 = measure_fma_peak_gflops(Isa::Avx2, threads);
     p.bf16 = measure_bf16_dot_peak_gflops(threads);
     // With bf16 the fraction of peak is taken against vdpbf16ps (about twice the fp32 FMA rate).
-    p.used = precision == Precision::Bf16 ? p.bf16
+    p.used = precision == Precision::BF16 ? p.bf16
              : active_isa() == Isa::Avx512 ? p.avx512
              : active_isa() == Isa::Avx2   ? p.avx2
                                            : measure_fma_peak_gflops(Isa::Scalar, threads);
@@ -75,7 +75,7 @@ FrameBench run_frame_bench(const FrameBenchSettings& s, const std::vector<Image>
     } else if (!openblas_baseline_available()) {
         b.baseline_note = "unavailable (this build has no OpenBLAS)";
     } else {
-        if (s.precision != Precision::Fp32) weights = ExotWeights::load(s.weights_path);
+        if (s.precision != Precision::FP32) weights = ExotWeights::load(s.weights_path);
         ScopedOpenBlasBaseline baseline(s.threads);
         b.baseline_note = baseline.description();
         b.baseline = time_frames(weights, frames, init, s.count, true, true, &baseline.kernels());

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "engine/graph.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 
 namespace exot {
 
@@ -47,7 +47,7 @@ PeakGflops measure_peak_gflops(int threads, Precision precision);
 
 struct FrameBenchSettings {
     std::string weights_path;
-    Precision precision = Precision::Fp32;
+    Precision precision = Precision::FP32;
     int threads = 1;
     int count = 40;         // timed frames per run
     bool baseline = true;   // run the OpenBLAS baseline when this build has it

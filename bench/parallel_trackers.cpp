@@ -1,6 +1,7 @@
 #include "bench/parallel_trackers.h"
 
 #include <exot/exot.h>  // the public API: Trackers as an embedding program runs them
+#include "tracker/api/image_view.h"
 
 #include <algorithm>
 #include <atomic>
@@ -21,15 +22,6 @@ struct Span {
     Clock::time_point begin, end;
 };
 
-api::FrameView view_of(const Image& im) {
-    api::FrameView v;
-    v.data = im.rgb.data();
-    v.width = im.width;
-    v.height = im.height;
-    v.format = api::PixelFormat::RGB8;
-    return v;
-}
-
 // Frame i of the tracked sequence: the frames after the first, cycled.
 const Image& tracked_frame(const std::vector<Image>& frames, int i) {
     return frames.size() > 1 ? frames[1 + size_t(i) % (frames.size() - 1)] : frames[0];
@@ -42,15 +34,15 @@ Span run_one(const std::shared_ptr<const api::Model>& model, const std::vector<I
     api::Options o;
     o.threads = 1;
     api::Tracker t(model, o);
-    t.init(view_of(frames[0]), api::Box{init.x, init.y, init.w, init.h});
-    for (int i = 0; i < kWarmFrames; ++i) t.track(view_of(tracked_frame(frames, i)));
+    t.init(api::view_of(frames[0]), api::Box{init.x, init.y, init.w, init.h});
+    for (int i = 0; i < kWarmFrames; ++i) t.track(api::view_of(tracked_frame(frames, i)));
     if (ready) {
         ready->fetch_add(1);
         while (ready->load() < expected) std::this_thread::yield();
     }
     Span s;
     s.begin = Clock::now();
-    for (int i = 0; i < count; ++i) t.track(view_of(tracked_frame(frames, kWarmFrames + i)));
+    for (int i = 0; i < count; ++i) t.track(api::view_of(tracked_frame(frames, kWarmFrames + i)));
     s.end = Clock::now();
     return s;
 }
@@ -65,7 +57,7 @@ ParallelTrackersFigures measure_parallel_trackers(const std::string& weights_pat
     if (trackers < 2 || count < 1 || frames.empty())
         throw std::invalid_argument("measure_parallel_trackers: needs >= 2 trackers, >= 1 frame to time and a frame");
     const auto model =
-        api::Model::load(weights_path, precision == Precision::Bf16 ? api::Precision::BF16 : api::Precision::FP32);
+        api::Model::load(weights_path, precision == Precision::BF16 ? api::Precision::BF16 : api::Precision::FP32);
     ParallelTrackersFigures f;
     f.trackers = trackers;
     f.frames = count;

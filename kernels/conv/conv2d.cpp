@@ -20,12 +20,12 @@ int conv_out_size(int in, int k, int stride, int pad) {
     return span / stride + 1;
 }
 
-namespace {
-
-void check_shape(const Conv2dShape& s, const char* what) {
+void check_conv_shape(const Conv2dShape& s, const char* what) {
     if (s.cin <= 0 || s.cout <= 0 || s.kh <= 0 || s.kw <= 0 || s.stride <= 0 || s.pad < 0)
         throw std::invalid_argument(std::string(what) + ": invalid convolution shape");
 }
+
+namespace {
 
 Im2colGeometry geometry(const Conv2dShape& s, int H, int W, int cblock = 0) {
     return Im2colGeometry{H, W, s.cin, s.kh, s.kw, s.stride, s.pad,
@@ -135,7 +135,7 @@ std::vector<float> conv_weight_matrix(const Conv2dShape& s, const float* w_oihw,
 
 Conv2dLayer make_conv2d(const Conv2dShape& s, const float* w_oihw, const float* bias_or_null,
                         const float* bn_scale_or_null, const float* bn_shift_or_null) {
-    check_shape(s, "make_conv2d");
+    check_conv_shape(s, "make_conv2d");
     if (!w_oihw) throw std::invalid_argument("make_conv2d: null weights");
     const int64_t K = static_cast<int64_t>(s.kh) * s.kw * s.cin;
     const std::vector<float> m = conv_weight_matrix(s, w_oihw, bn_scale_or_null);
@@ -155,7 +155,7 @@ Conv2dLayer make_conv2d(const Conv2dShape& s, const float* w_oihw, const float* 
 
 Conv2dLayer make_conv2d_onednn_order(const Conv2dShape& s, const float* w_oihw, const float* bias_or_null,
                                      const float* bn_scale_or_null, const float* bn_shift_or_null) {
-    check_shape(s, "make_conv2d_onednn_order");
+    check_conv_shape(s, "make_conv2d_onednn_order");
     if (!w_oihw) throw std::invalid_argument("make_conv2d_onednn_order: null weights");
     const int64_t K = static_cast<int64_t>(s.kh) * s.kw * s.cin;
     Conv2dLayer c;
@@ -339,7 +339,7 @@ void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out
 
 void conv2d_reference_nhwc(const Conv2dShape& s, const float* w_oihw, const float* bias_or_null,
                            const float* in, int H, int W, float* out) {
-    check_shape(s, "conv2d_reference_nhwc");
+    check_conv_shape(s, "conv2d_reference_nhwc");
     const int Ho = conv_out_size(H, s.kh, s.stride, s.pad), Wo = conv_out_size(W, s.kw, s.stride, s.pad);
     for (int oy = 0; oy < Ho; ++oy)
         for (int ox = 0; ox < Wo; ++ox)

@@ -28,6 +28,10 @@ struct Conv2dShape {
 // Output extent along one axis; throws if the kernel does not fit the padded input.
 int conv_out_size(int in, int k, int stride, int pad);
 
+// Throws std::invalid_argument("<what>: invalid convolution shape") unless every size is
+// positive and the padding non-negative.
+void check_conv_shape(const Conv2dShape& s, const char* what);
+
 // OIHW weights as the GEMM matrix [cout, kh*kw*cin], columns ordered (ky, kx, ci) like the
 // im2col columns, or (ci / cblock, ky, kx, ci % cblock) for a channel block cblock (see
 // Im2colGeometry); row o multiplied by scale[o] when scale is given.

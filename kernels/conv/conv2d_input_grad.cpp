@@ -20,8 +20,7 @@ Im2colGeometry grad_geometry(const Conv2dShape& s, int H, int W) {
 }  // namespace
 
 Conv2dInputGrad make_conv2d_input_grad(const Conv2dShape& s, const float* w_oihw, const float* out_scale_or_null) {
-    if (s.cin <= 0 || s.cout <= 0 || s.kh <= 0 || s.kw <= 0 || s.stride <= 0 || s.pad < 0)
-        throw std::invalid_argument("make_conv2d_input_grad: invalid convolution shape");
+    check_conv_shape(s, "make_conv2d_input_grad");
     if (!w_oihw) throw std::invalid_argument("make_conv2d_input_grad: null weights");
     const int64_t K = static_cast<int64_t>(s.kh) * s.kw * s.cin;
     const std::vector<float> m = conv_weight_matrix(s, w_oihw, out_scale_or_null);

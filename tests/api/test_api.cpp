@@ -13,7 +13,7 @@
 #include "engine/thread_pool.h"
 #include "tests/support/test_support.h"
 #include <exot/exot.h>
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/io/frame_folder.h"
 #include "tracker/io/image_codec.h"
 
@@ -40,7 +40,7 @@ const std::vector<api::Image>& clip() {
 const std::vector<exot::FrameResult>& reference() {
     static const std::vector<exot::FrameResult> ref = [] {
         std::vector<exot::FrameResult> v;
-        exot::ExotTracker t(exot::ExotWeights::load(tiny()));
+        exot::TrackingLoop t(exot::ExotWeights::load(tiny()));
         auto internal = [](const api::Image& im) {
             exot::Image out;
             out.width = im.width;

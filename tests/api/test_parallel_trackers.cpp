@@ -11,10 +11,12 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "tests/support/test_support.h"
 #include <exot/exot.h>
+#include "tracker/api/image_view.h"
 
 namespace api = exot::api;
 
@@ -33,14 +35,6 @@ const std::vector<exot::Image>& clip() {
     return frames;
 }
 
-api::FrameView view(const exot::Image& im) {
-    api::FrameView v;
-    v.data = im.rgb.data();
-    v.width = im.width;
-    v.height = im.height;
-    v.format = api::PixelFormat::RGB8;
-    return v;
-}
 
 api::Options with_threads(int threads) {
     api::Options o;
@@ -52,9 +46,9 @@ api::Options with_threads(int threads) {
 std::vector<api::TrackOutput> track_clip(const std::shared_ptr<const api::Model>& model, const api::Options& o) {
     const exot::Box& b = exot_test::kDemoClipInit;
     api::Tracker t(model, o);
-    t.init(view(clip()[0]), api::Box{b.x, b.y, b.w, b.h});
+    t.init(api::view_of(clip()[0]), api::Box{b.x, b.y, b.w, b.h});
     std::vector<api::TrackOutput> out;
-    for (int i = 1; i < kFrames; ++i) out.push_back(t.track(view(clip()[size_t(i)])));
+    for (int i = 1; i < kFrames; ++i) out.push_back(t.track(api::view_of(clip()[size_t(i)])));
     return out;
 }
 
@@ -79,6 +73,17 @@ void check_identical(const std::vector<api::TrackOutput>& got, const std::vector
     }
 }
 
+// Two Trackers with these options, tracking the clip at the same time in two threads.
+std::pair<std::vector<api::TrackOutput>, std::vector<api::TrackOutput>> track_clip_twice_at_once(
+    const std::shared_ptr<const api::Model>& model, const api::Options& o) {
+    std::vector<api::TrackOutput> a, b;
+    std::thread ta([&] { a = track_clip(model, o); });
+    std::thread tb([&] { b = track_clip(model, o); });
+    ta.join();
+    tb.join();
+    return {a, b};
+}
+
 }  // namespace
 
 TEST_CASE("two Trackers with one thread each, sharing a Model, in two threads: what one gives alone") {
@@ -88,11 +93,7 @@ TEST_CASE("two Trackers with one thread each, sharing a Model, in two threads: w
     REQUIRE(alone.size() == size_t(kFrames - 1));
     for (int round = 0; round < 2; ++round) {
         INFO("round " << round);
-        std::vector<api::TrackOutput> a, b;
-        std::thread ta([&] { a = track_clip(model, with_threads(1)); });
-        std::thread tb([&] { b = track_clip(model, with_threads(1)); });
-        ta.join();
-        tb.join();
+        const auto [a, b] = track_clip_twice_at_once(model, with_threads(1));
         check_identical(a, alone);
         check_identical(b, alone);
     }
@@ -106,11 +107,7 @@ TEST_CASE("a Tracker's own pool of 2 threads gives what 1 thread gives") {
     const std::vector<api::TrackOutput> one = track_clip(model, with_threads(1));
     check_identical(track_clip(model, with_threads(2)), one);
     // Two such Trackers at once (more threads than this machine may have cores: slower, same bits).
-    std::vector<api::TrackOutput> a, b;
-    std::thread ta([&] { a = track_clip(model, with_threads(2)); });
-    std::thread tb([&] { b = track_clip(model, with_threads(2)); });
-    ta.join();
-    tb.join();
+    const auto [a, b] = track_clip_twice_at_once(model, with_threads(2));
     check_identical(a, one);
     check_identical(b, one);
 }

@@ -15,7 +15,7 @@
 #include "kernels/conv/gemm_kernel_set.h"
 #include "tests/support/kernel_checks.h"
 #include "tests/support/test_support.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/io/image_codec.h"
 
 using namespace exot;
@@ -155,7 +155,7 @@ TEST_CASE("the tiny model through the baseline gives our boxes and scores") {
 
     // Ours free-running; the baseline replays our crops and template updates, so both see
     // the same inputs on every frame.
-    ExotTracker ours(weights);
+    TrackingLoop ours(weights);
     std::vector<FrameResult> a{ours.initialize(frames[0], init)};
     std::vector<std::vector<float>> feat_a;
     for (size_t i = 1; i < frames.size(); ++i) {
@@ -166,7 +166,7 @@ TEST_CASE("the tiny model through the baseline gives our boxes and scores") {
     ScopedOpenBlasBaseline baseline(2);
     TrackerOptions base_opt;
     base_opt.gemm_kernels = &baseline.kernels();
-    ExotTracker base(weights, base_opt);
+    TrackingLoop base(weights, base_opt);
     base.initialize(frames[0], init);
     double feat_diff = 0;
     for (size_t i = 1; i < frames.size(); ++i) {

@@ -17,7 +17,7 @@
 #include "tests/support/test_support.h"
 #include "tracker/core/box.h"
 #include "tracker/core/crop.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/core/image.h"
 #include "weights_format/weights_file.h"
 
@@ -103,7 +103,7 @@ TEST_CASE("a collapsing or inverted predicted box maps back to a valid box") {
 }
 
 TEST_CASE("track_from states at the border and outside the frame stay valid") {
-    ExotTracker t(tiny());
+    TrackingLoop t(tiny());
     const Image f0 = demo_frame(0), f1 = demo_frame(1);
     t.initialize(f0, kInit);
     const Box states[] = {
@@ -135,7 +135,7 @@ TEST_CASE("a search crop that is almost all padding") {
     for (uint8_t m : none.mask) REQUIRE(m == 1);
     for (uint8_t p : none.rgb) REQUIRE(p == 0);
 
-    ExotTracker t(tiny());
+    TrackingLoop t(tiny());
     t.initialize(demo_frame(0), kInit);
     for (const Box& s : {Box{310, 230, 400, 400}, Box{-390, -390, 400, 400}, Box{-5000, -5000, 20, 20}}) {
         const FrameResult r = t.track_from(f, s, true);  // also refresh the template from there
@@ -152,7 +152,7 @@ TEST_CASE("a search crop that is almost all padding") {
 }
 
 TEST_CASE("tiny frames and a blank frame") {
-    ExotTracker t(tiny());
+    TrackingLoop t(tiny());
     Image one;
     one.width = one.height = 1;
     one.rgb = {200, 100, 50};
@@ -175,7 +175,7 @@ TEST_CASE("tiny frames and a blank frame") {
 }
 
 TEST_CASE("invalid states are refused and leave the tracker unchanged") {
-    ExotTracker t(tiny());
+    TrackingLoop t(tiny());
     const Image f0 = demo_frame(0), f1 = demo_frame(1);
     CHECK_THROWS_AS(t.track(f1), std::logic_error);  // before initialize
     CHECK_THROWS_AS(t.initialize(f0, Box{kNaN, 0, 10, 10}), std::invalid_argument);
@@ -202,9 +202,9 @@ TEST_CASE("NaN and Inf in the network's inputs never reach the box") {
     const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
     for (int mode = 0; mode < 6; ++mode) {
         INFO("mode " << mode);
-        ExotTracker t(tiny());
+        TrackingLoop t(tiny());
         t.initialize(f0, kInit);
-        ExotTracker::TestHooks hooks;
+        TrackingLoop::TestHooks hooks;
         hooks.pre_search = [&](ExotNetwork& n) {
             const ExotConfig& c = n.config();
             const size_t pixels = size_t(c.search_size) * c.search_size * 3;
@@ -242,9 +242,9 @@ TEST_CASE("a non-finite box or confidence is flagged, the previous state kept, t
             INFO("poison " << where << ", odin " << odin);
             TrackerOptions opt;
             opt.odin = odin;
-            ExotTracker a(tiny(), opt), b(tiny(), opt);
+            TrackingLoop a(tiny(), opt), b(tiny(), opt);
             int frame = 0;
-            ExotTracker::TestHooks hooks;
+            TrackingLoop::TestHooks hooks;
             hooks.post_search = [&](float* pred, float* logit) {
                 if (frame != kBad) return;
                 if (where == 0) pred[0] = nan;
@@ -285,9 +285,9 @@ TEST_CASE("a non-finite box or confidence is flagged, the previous state kept, t
 }
 
 TEST_CASE("a poisoned frame under a forced template update does not touch the template") {
-    ExotTracker a(tiny()), b(tiny());
+    TrackingLoop a(tiny()), b(tiny());
     bool poison = false;
-    ExotTracker::TestHooks hooks;
+    TrackingLoop::TestHooks hooks;
     hooks.post_search = [&](float* pred, float*) {
         if (poison) pred[1] = std::numeric_limits<float>::quiet_NaN();
     };
@@ -360,7 +360,7 @@ TEST_CASE("finite weights whose outputs overflow: every frame flagged, the initi
     const Image f0 = demo_frame(0);
     for (const auto& edits : cases) {
         INFO(std::string(edits.back().tensor));
-        ExotTracker t(tiny_with(edits));
+        TrackingLoop t(tiny_with(edits));
         t.initialize(f0, kInit);
         for (int i = 1; i <= 3; ++i) {
             const FrameResult r = t.track(demo_frame(i));

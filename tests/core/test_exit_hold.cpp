@@ -11,7 +11,7 @@
 
 #include "tests/support/test_support.h"
 #include "tracker/core/box.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/core/image.h"
 
 using namespace exot;
@@ -33,7 +33,7 @@ TrackerOptions with_hold(int hold, double threshold) {
 }  // namespace
 
 TEST_CASE("exit_hold: every frame below an infinite threshold is held at the initial size") {
-    ExotTracker t(tiny_weights(), with_hold(1, std::numeric_limits<double>::infinity()));
+    TrackingLoop t(tiny_weights(), with_hold(1, std::numeric_limits<double>::infinity()));
     t.initialize(demo_clip_frame(0), kInit);
     Box prev = kInit;
     for (int i = 1; i <= 12; ++i) {
@@ -52,7 +52,7 @@ TEST_CASE("exit_hold: every frame below an infinite threshold is held at the ini
 
 TEST_CASE("exit_hold: with every score above the threshold, the run equals the run without the hold") {
     const double low = -std::numeric_limits<double>::infinity();
-    ExotTracker a(tiny_weights(), with_hold(1, low)), b(tiny_weights(), with_hold(0, low));
+    TrackingLoop a(tiny_weights(), with_hold(1, low)), b(tiny_weights(), with_hold(0, low));
     a.initialize(demo_clip_frame(0), kInit);
     b.initialize(demo_clip_frame(0), kInit);
     int collapsed = 0;
@@ -74,7 +74,7 @@ TEST_CASE("exit_hold: with every score above the threshold, the run equals the r
 }
 
 TEST_CASE("exit_hold: a forced template update still runs on a held frame") {
-    ExotTracker t(tiny_weights(), with_hold(1, std::numeric_limits<double>::infinity()));
+    TrackingLoop t(tiny_weights(), with_hold(1, std::numeric_limits<double>::infinity()));
     t.initialize(demo_clip_frame(0), kInit);
     const FrameResult r = t.track_from(demo_clip_frame(1), kInit, true);
     CHECK(r.held);
@@ -82,7 +82,7 @@ TEST_CASE("exit_hold: a forced template update still runs on a held frame") {
 }
 
 TEST_CASE("exit_hold: the file's default is off for converted upstream-layout checkpoints") {
-    ExotTracker t(tiny_weights(), with_hold(-1, std::numeric_limits<double>::infinity()));
+    TrackingLoop t(tiny_weights(), with_hold(-1, std::numeric_limits<double>::infinity()));
     t.initialize(demo_clip_frame(0), kInit);
     CHECK_FALSE(t.track(demo_clip_frame(1)).held);
 }

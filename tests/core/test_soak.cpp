@@ -28,7 +28,7 @@
 
 #include "engine/thread_pool.h"
 #include "tests/support/test_support.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/io/image_codec.h"
 #include "weights_format/weights_file.h"
 
@@ -110,7 +110,7 @@ Outcome outcome(const FrameResult& r) {
 // Tracks frames[order[i]] for i = 1..n-1 after initialising on frames[order[0]].
 std::vector<Outcome> track(std::shared_ptr<const ExotWeights> w, const std::vector<Image>& frames,
                            const std::vector<int>& order, const Box& init, std::vector<long>* rss = nullptr) {
-    ExotTracker t(std::move(w));
+    TrackingLoop t(std::move(w));
     std::vector<Outcome> out;
     out.reserve(order.size());
     out.push_back(outcome(t.initialize(frames[size_t(order[0])], init)));

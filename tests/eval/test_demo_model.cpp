@@ -11,7 +11,7 @@
 #include "tracker/eval/dataset.h"
 #include "tracker/eval/eval_summary.h"
 #include "tracker/eval/exit_metrics.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/eval/sequence_runner.h"
 
 using namespace exot;
@@ -35,7 +35,7 @@ TEST_CASE("demo model: tracks the plate and flags its exit on a held-out sequenc
     for (size_t i = 0; i < seq.size(); ++i) absent += !seq.present(i);
     REQUIRE(absent > 0);  // the sequence has an exit, so the exit AUROC is defined
 
-    ExotTracker tracker(ExotWeights::load(kModel), TrackerOptions{});
+    TrackingLoop tracker(ExotWeights::load(kModel), TrackerOptions{});
     REQUIRE(tracker.exit_aware());
     const SequenceRun run = run_sequence(tracker, seq);
     const SequenceEval ev = evaluate_sequence(seq, run, BoxMetricsMode::Standard);

@@ -10,7 +10,7 @@
 #include <memory>
 #include <vector>
 
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/model/param_spec.h"
 #include "weights_format/weights_file.h"
 
@@ -60,7 +60,7 @@ void try_load(const uint8_t* data, size_t size) {
         // The crop sizes are the only config values the tensors do not bound; keep runs small.
         if (cfg.search_size > 128 || cfg.template_size > 64) return;
         static const exot::Image frame = test_frame();
-        exot::ExotTracker tracker(weights);
+        exot::TrackingLoop tracker(weights);
         tracker.initialize(frame, exot::Box{10, 8, 12, 10});
         for (int i = 0; i < 2; ++i) tracker.track(frame);
     } catch (const std::exception&) {

@@ -15,7 +15,7 @@
 #include "tracker/cli/tracker_options.h"
 #include "tracker/io/image_codec.h"
 #include "tracker/eval/dataset.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 
 using namespace exot;
 
@@ -33,12 +33,12 @@ TEST_CASE("bf16 drift against fp32 on the demo model, replayed on the fp32 crops
         return;
     }
     const std::string model = std::string(EXOT_SOURCE_DIR) + "/models/exot-s.exot";
-    const auto w32 = ExotWeights::load(model, Precision::Fp32);
-    const auto w16 = ExotWeights::load(model, Precision::Bf16);
+    const auto w32 = ExotWeights::load(model, Precision::FP32);
+    const auto w16 = ExotWeights::load(model, Precision::BF16);
     std::vector<double> box, score, score_plain;
     size_t exit_differs = 0, frames = 0;
     for (const Sequence& seq : read_trek150(std::string(EXOT_SOURCE_DIR) + "/data/demo")) {
-        ExotTracker a(w32), b(w16);
+        TrackingLoop a(w32), b(w16);
         const size_t first = seq.first_present();
         const Image f0 = load_image(seq.frames[first]);
         a.initialize(f0, seq.ground_truth[first]);

@@ -20,7 +20,7 @@
 #include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
 #include "tests/support/clip_a.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/io/reference_table.h"
 #include "tracker/io/image_codec.h"
 
@@ -49,8 +49,8 @@ TEST_CASE("bf16 drift against fp32 on the fixture clip (replayed crops)") {
     set_num_threads(std::min(2, hardware_threads()));
     const ReferenceTable ref = exot_test::clip_a_reference_frames();
     REQUIRE(ref.rows.size() == 31);
-    ExotTracker fp32(ExotWeights::load(exot_test::seed1_weights(), Precision::Fp32));
-    ExotTracker bf16(ExotWeights::load(exot_test::seed1_weights(), Precision::Bf16));
+    TrackingLoop fp32(ExotWeights::load(exot_test::seed1_weights(), Precision::FP32));
+    TrackingLoop bf16(ExotWeights::load(exot_test::seed1_weights(), Precision::BF16));
     const Image first = load_image(exot_test::clip_a_frame_path(0));
     fp32.initialize(first, exot_test::clip_a_init_box());
     bf16.initialize(first, exot_test::clip_a_init_box());
@@ -93,11 +93,11 @@ TEST_CASE("bf16 drift against fp32 on the fixture clip (replayed crops)") {
 
     // For scale: fp32 against itself with the first frames' search crops scaled by (1 + 1e-3 u),
     // u uniform in [-1, 1] (about a quarter of bf16's rounding).
-    ExotTracker noisy(ExotWeights::load(exot_test::seed1_weights(), Precision::Fp32));
-    ExotTracker clean(ExotWeights::load(exot_test::seed1_weights(), Precision::Fp32));
+    TrackingLoop noisy(ExotWeights::load(exot_test::seed1_weights(), Precision::FP32));
+    TrackingLoop clean(ExotWeights::load(exot_test::seed1_weights(), Precision::FP32));
     std::mt19937 rng(7);
     std::uniform_real_distribution<float> u(-1.f, 1.f);
-    ExotTracker::TestHooks hooks;
+    TrackingLoop::TestHooks hooks;
     const int S = cfg.search_size;
     hooks.pre_search = [&](ExotNetwork& n) {
         float* x = n.search_input();

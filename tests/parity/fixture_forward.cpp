@@ -18,7 +18,7 @@
 
 #include "tests/support/clip_a.h"
 #include "tests/support/kernel_checks.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/io/reference_table.h"
 #include "tracker/model/graph_ops.h"
 #include "tracker/io/tensor_dump.h"
@@ -31,7 +31,7 @@ TEST_CASE("frame-1 tensors match the reference") {
     const ReferenceTable ref = exot_test::clip_a_reference_frames();
     TrackerOptions opt;
     opt.keep_intermediates = true;
-    ExotTracker tracker(ExotWeights::load(exot_test::seed1_weights()), opt);
+    TrackingLoop tracker(ExotWeights::load(exot_test::seed1_weights()), opt);
     tracker.initialize(load_image(exot_test::clip_a_frame_path(0)), exot_test::clip_a_init_box());
     const Box state{ref.at(0, "crop_x"), ref.at(0, "crop_y"), ref.at(0, "crop_w"), ref.at(0, "crop_h")};
     tracker.track_from(load_image(exot_test::clip_a_frame_path(1)), state, false);

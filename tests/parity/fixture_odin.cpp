@@ -14,7 +14,7 @@
 #include "engine/thread_pool.h"
 #include "tests/support/clip_a.h"
 #include "tests/support/kernel_checks.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/io/image_codec.h"
 #include "tracker/model/ood_gradient.h"
 #include "tracker/io/reference_table.h"
@@ -166,7 +166,7 @@ TEST_CASE("the tracker's ODIN step on frame 1 matches the reference") {
     const ReferenceTable frames = exot_test::clip_a_reference_frames();
     TrackerOptions opt;
     opt.keep_intermediates = true;
-    ExotTracker tracker(ExotWeights::load(exot_test::seed1_weights()), opt);
+    TrackingLoop tracker(ExotWeights::load(exot_test::seed1_weights()), opt);
     CHECK(tracker.odin_step().grad == nullptr);
     const Box init = exot_test::clip_a_init_box();
     tracker.initialize(load_image(exot_test::clip_a_frame_path(0)), init);

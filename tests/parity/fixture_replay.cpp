@@ -10,7 +10,7 @@
 #include <fstream>
 
 #include "tests/support/clip_a.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/io/reference_table.h"
 #include "tracker/io/image_codec.h"
 
@@ -28,7 +28,7 @@ TEST_CASE("replay: every frame agrees with the reference") {
     const ReferenceTable ref = exot_test::clip_a_reference_frames();
     REQUIRE(ref.rows.size() == 31);
     auto weights = ExotWeights::load(exot_test::seed1_weights());
-    ExotTracker tracker(weights);
+    TrackingLoop tracker(weights);
     tracker.initialize(load_image(exot_test::clip_a_frame_path(0)), exot_test::clip_a_init_box());
     double worst_box = 0, worst_conf = 0, worst_score = 0, worst_pert = 0;
     for (size_t k = 0; k < ref.rows.size(); ++k) {
@@ -63,7 +63,7 @@ TEST_CASE("replay: every frame agrees with the reference") {
 TEST_CASE("free-running: report how many frames agree") {
     const ReferenceTable ref = exot_test::clip_a_reference_frames();
     auto weights = ExotWeights::load(exot_test::seed1_weights());
-    ExotTracker tracker(weights);
+    TrackingLoop tracker(weights);
     tracker.initialize(load_image(exot_test::clip_a_frame_path(0)), exot_test::clip_a_init_box());
     int agree = 0, updates_same = 0;
     for (size_t k = 0; k < ref.rows.size(); ++k) {

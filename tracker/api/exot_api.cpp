@@ -8,7 +8,7 @@
 
 #include "engine/thread_pool.h"
 #include "tracker/model/exot_network.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/io/image_codec.h"
 
 #ifndef EXOT_VERSION
@@ -62,7 +62,7 @@ std::shared_ptr<const Model> Model::load(const std::string& path) { return load(
 std::shared_ptr<const Model> Model::load(const std::string& path, Precision precision) {
     auto impl = std::make_unique<Impl>();
     try {
-        impl->weights = ExotWeights::load(path, precision == Precision::BF16 ? exot::Precision::Bf16 : exot::Precision::Fp32);
+        impl->weights = ExotWeights::load(path, precision == Precision::BF16 ? exot::Precision::BF16 : exot::Precision::FP32);
     } catch (const std::runtime_error&) {
         throw;
     } catch (const std::exception& e) {
@@ -79,7 +79,7 @@ int Model::default_exit_window() const { return impl_->weights->cfg.exit_window;
 double Model::default_exit_threshold() const { return impl_->weights->cfg.exit_threshold; }
 
 Precision Model::precision() const {
-    return impl_->weights->precision == exot::Precision::Bf16 ? Precision::BF16 : Precision::FP32;
+    return impl_->weights->precision == exot::Precision::BF16 ? Precision::BF16 : Precision::FP32;
 }
 
 std::string Model::describe() const {
@@ -93,11 +93,11 @@ std::string Model::describe() const {
 struct Tracker::Impl {
     std::shared_ptr<const Model> model;    // keeps the packed weights alive; shared, never copied
     std::unique_ptr<ThreadPool> own_pool;  // Options.threads > 0; null: the process pool
-    ExotTracker tracker;                   // this Tracker's state, graph buffers and arena
+    TrackingLoop tracker;                   // this Tracker's state, graph buffers and arena
     Impl(std::shared_ptr<const Model> m, std::shared_ptr<const ExotWeights> w, const TrackerOptions& o, int threads)
         : model(std::move(m)),
           own_pool(threads > 0 ? std::make_unique<ThreadPool>(threads) : nullptr),
-          tracker(on_own_pool([&] { return ExotTracker(std::move(w), o); })) {}
+          tracker(on_own_pool([&] { return TrackingLoop(std::move(w), o); })) {}
 
     // Runs fn with this Tracker's pool as the kernels' current pool. The process pool is held
     // for the call, so a set_num_threads meanwhile replaces it only for later calls.

@@ -11,7 +11,7 @@
 #include "tracker/cli/args.h"
 #include "tracker/cli/tracker_options.h"
 #include "tracker/eval/dataset.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/io/frame_source.h"
 #include "tracker/io/results_json.h"
 #include "tracker/io/results_table.h"
@@ -56,7 +56,7 @@ int cmd_track(int argc, char** argv) {
         return 0;
     }
     const std::string weights = a.required("weights");
-    Precision precision = Precision::Fp32;
+    Precision precision = Precision::FP32;
     if (a.has("precision") && !parse_precision(a.str("precision"), &precision))
         throw UsageError("--precision must be fp32 or bf16");
     require_precision(precision);   // before opening the source
@@ -81,7 +81,7 @@ int cmd_track(int argc, char** argv) {
 
     TrackerOptions o = opt;
     o.keep_intermediates = a.has("dump");
-    ExotTracker tracker(ExotWeights::load(weights, precision), o);
+    TrackingLoop tracker(ExotWeights::load(weights, precision), o);
     if (!tracker.exit_aware())
         std::fprintf(stderr, "exot track: note: the weights have no OOD head; tracking without exit-awareness\n");
     std::unique_ptr<ReferenceReplay> replay;

@@ -6,7 +6,7 @@
 
 #include "tracker/core/box.h"
 #include "tracker/cli/args.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 
 namespace exot {
 

@@ -8,7 +8,7 @@
 
 namespace exot {
 
-SequenceScores track_sequence_scores(ExotTracker& tracker, const Sequence& seq) {
+SequenceScores track_sequence_scores(TrackingLoop& tracker, const Sequence& seq) {
     SequenceScores s;
     s.name = seq.name;
     s.init_frame = seq.first_present();

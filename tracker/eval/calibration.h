@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "tracker/eval/dataset.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 
 namespace exot {
 
@@ -25,7 +25,7 @@ struct SequenceScores {
 
 // Tracks `seq` with `tracker` (re-initialised here). A sequence without a present box, or
 // whose only present box is its last frame, gives empty scores. Errors name the sequence.
-SequenceScores track_sequence_scores(ExotTracker& tracker, const Sequence& seq);
+SequenceScores track_sequence_scores(TrackingLoop& tracker, const Sequence& seq);
 
 // Mean of score_perturbed over the present frames; NaN when there is none.
 double mean_present_score(const SequenceScores& s);

@@ -39,7 +39,7 @@ const std::vector<SequenceScores>& EpsilonPasses::at(double epsilon) {
     o.epsilon = epsilon;
     o.exit_window = exit_window_;
     o.exit_hold = exit_hold_;
-    ExotTracker tracker(weights_, o);
+    TrackingLoop tracker(weights_, o);
     if (!tracker.exit_aware())
         throw std::runtime_error(weights_name_ + ": the weights have no OOD head; there is no exit score to calibrate");
     std::vector<SequenceScores> runs;

@@ -166,7 +166,7 @@ void run_jobs_in_process(const std::shared_ptr<const ExotWeights>& weights, cons
                          const std::vector<SequenceJob>& jobs, const std::string& progress_file, bool show_progress) {
     const std::vector<const Sequence*> all = job_sequences(jobs);
     EvalProgress progress(total_frames(all), all.size());
-    ExotTracker tracker(weights, opt);
+    TrackingLoop tracker(weights, opt);
     if (show_progress && !tracker.exit_aware())
         std::fprintf(stderr, "exot eval: note: the weights have no OOD head; EXOT's exit metrics are not meaningful\n");
     size_t done = 0, k = 0;

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/eval/sequence_jobs.h"
 
 namespace exot {

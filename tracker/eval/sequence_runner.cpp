@@ -8,7 +8,7 @@
 
 namespace exot {
 
-SequenceRun run_sequence(ExotTracker& tracker, const Sequence& seq, const std::function<void(size_t)>& on_frame) {
+SequenceRun run_sequence(TrackingLoop& tracker, const Sequence& seq, const std::function<void(size_t)>& on_frame) {
     SequenceRun r;
     r.init_frame = seq.first_present();
     r.epsilon = tracker.epsilon();

@@ -7,13 +7,13 @@
 
 #include "tracker/eval/dataset.h"
 #include "tracker/eval/eval_files.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 
 namespace exot {
 
 // `on_frame(i)` is called after frame i. Errors (an unreadable frame, a bad box) are thrown
 // as std::runtime_error naming the sequence.
-SequenceRun run_sequence(ExotTracker& tracker, const Sequence& seq,
+SequenceRun run_sequence(TrackingLoop& tracker, const Sequence& seq,
                          const std::function<void(size_t)>& on_frame = nullptr);
 
 }  // namespace exot

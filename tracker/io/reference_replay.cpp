@@ -8,7 +8,7 @@ namespace exot {
 
 ReferenceReplay::ReferenceReplay(const std::string& path) : path_(path), table_(read_reference_table(path)) {}
 
-FrameResult ReferenceReplay::track(ExotTracker& tracker, const Image& image, size_t frame) {
+FrameResult ReferenceReplay::track(TrackingLoop& tracker, const Image& image, size_t frame) {
     const ReferenceTable& ref = table_;
     const size_t k = frame - 1;
     if (static_cast<size_t>(ref.at(k, "frame")) != frame)

@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/io/reference_table.h"
 
 namespace exot {
@@ -27,7 +27,7 @@ public:
 
     // Tracks `image` as frame `frame` from the reference's state and records the differences.
     // Throws std::runtime_error when the row is for another frame.
-    FrameResult track(ExotTracker& tracker, const Image& image, size_t frame);
+    FrameResult track(TrackingLoop& tracker, const Image& image, size_t frame);
 
     const ReplayStats& stats() const { return stats_; }
 

@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 
 namespace exot {
 

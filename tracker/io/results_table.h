@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <string>
 
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 
 namespace exot {
 

@@ -6,7 +6,7 @@
 
 namespace exot {
 
-std::vector<double> track_source(ExotTracker& tracker, FrameSource& source, const Box& init,
+std::vector<double> track_source(TrackingLoop& tracker, FrameSource& source, const Box& init,
                                  const SourceTrackingOptions& o, const TrackedFrameCallback& on_frame) {
     auto stopped = [&] { return o.stop && *o.stop; };
     Image img;

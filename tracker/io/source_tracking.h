@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/io/frame_source.h"
 #include "tracker/io/reference_replay.h"
 
@@ -27,7 +27,7 @@ using TrackedFrameCallback = std::function<void(const FrameResult& r, const Imag
 // Runs the loop until the source ends or an option stops it; returns the milliseconds of each
 // frame after the initialisation. Throws std::runtime_error for a source without frames; a
 // read error of the source is rethrown unless `stop` was set while it waited.
-std::vector<double> track_source(ExotTracker& tracker, FrameSource& source, const Box& init,
+std::vector<double> track_source(TrackingLoop& tracker, FrameSource& source, const Box& init,
                                  const SourceTrackingOptions& options, const TrackedFrameCallback& on_frame);
 
 }  // namespace exot

@@ -25,7 +25,7 @@ std::shared_ptr<const ExotWeights> ExotWeights::load(std::shared_ptr<const Weigh
     w->confidence = load_confidence_head(*file, w->cfg, w->store);
     if (w->cfg.ood_head) w->ood = load_ood_head(*file, w->cfg, w->store);
     w->precision = precision;
-    if (precision == Precision::Bf16) convert_to_bf16(w->store);
+    if (precision == Precision::BF16) convert_to_bf16(w->store);
     return w;
 }
 

@@ -32,13 +32,13 @@ struct ExotWeights {
     CornerHead corner;
     ConfidenceHead confidence;
     OodHeadWeights ood;
-    Precision precision = Precision::Fp32;
+    Precision precision = Precision::FP32;
 
     // Verifies the file against its config, folds batch norms and packs every weight, in fp32
     // or (bf16) then converted; throws when the CPU cannot run the precision (require_precision).
-    static std::shared_ptr<const ExotWeights> load(const std::string& path, Precision precision = Precision::Fp32);
+    static std::shared_ptr<const ExotWeights> load(const std::string& path, Precision precision = Precision::FP32);
     static std::shared_ptr<const ExotWeights> load(std::shared_ptr<const WeightsFile> file,
-                                                   Precision precision = Precision::Fp32);
+                                                   Precision precision = Precision::FP32);
 };
 
 class ExotNetwork {

@@ -10,15 +10,15 @@
 namespace exot {
 
 bool parse_precision(const std::string& s, Precision* out) {
-    if (s == "fp32") { *out = Precision::Fp32; return true; }
-    if (s == "bf16") { *out = Precision::Bf16; return true; }
+    if (s == "fp32") { *out = Precision::FP32; return true; }
+    if (s == "bf16") { *out = Precision::BF16; return true; }
     return false;
 }
 
-const char* precision_name(Precision p) { return p == Precision::Bf16 ? "bf16" : "fp32"; }
+const char* precision_name(Precision p) { return p == Precision::BF16 ? "bf16" : "fp32"; }
 
 void require_precision(Precision p) {
-    if (p != Precision::Bf16 || bf16_available()) return;
+    if (p != Precision::BF16 || bf16_available()) return;
     const CpuFeatures& f = cpu_features();
     if (!f.avx512_bf16)
         throw std::runtime_error("precision bf16 needs AVX512_BF16 (vdpbf16ps), which this CPU does not have; "

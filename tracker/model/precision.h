@@ -9,7 +9,7 @@ namespace exot {
 
 struct LayerStore;
 
-enum class Precision { Fp32, Bf16 };
+enum class Precision { FP32, BF16 };
 
 bool parse_precision(const std::string& s, Precision* out);
 const char* precision_name(Precision p);

@@ -7,7 +7,7 @@
 #include <string>
 
 #include "tracker/viz/exit_plot.h"
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 #include "tracker/core/image.h"
 
 namespace exot {

@@ -1,4 +1,4 @@
-#include "tracker/core/exot_tracker.h"
+#include "tracker/core/tracking_loop.h"
 
 #include <algorithm>
 #include <chrono>
@@ -44,7 +44,7 @@ bool ood_finite(const OodHead& head) {
 
 }  // namespace
 
-ExotTracker::ExotTracker(std::shared_ptr<const ExotWeights> weights, const TrackerOptions& opt)
+TrackingLoop::TrackingLoop(std::shared_ptr<const ExotWeights> weights, const TrackerOptions& opt)
     : net_(std::move(weights), opt.keep_intermediates, opt.gemm_kernels ? *opt.gemm_kernels : our_gemm_kernels()),
       opt_(opt) {
     const ExotConfig& c = net_.config();
@@ -63,7 +63,7 @@ ExotTracker::ExotTracker(std::shared_ptr<const ExotWeights> weights, const Track
     }
 }
 
-void ExotTracker::run_odin_step(OodHead& head) {
+void TrackingLoop::run_odin_step(OodHead& head) {
     const ExotConfig& c = net_.config();
     const OodHeadWeights& w = head.weights();
     odin_grad_->input_gradient(head, c.odin_version, odin_gradient_.data());
@@ -73,7 +73,7 @@ void ExotTracker::run_odin_step(OodHead& head) {
     odin_ran_ = true;
 }
 
-OdinStepView ExotTracker::odin_step() const {
+OdinStepView TrackingLoop::odin_step() const {
     OdinStepView v;
     if (!odin_ran_) return v;
     v.grad = odin_gradient_.data();
@@ -83,7 +83,7 @@ OdinStepView ExotTracker::odin_step() const {
     return v;
 }
 
-void ExotTracker::set_template(const Image& frame, const Box& box, int slot) {
+void TrackingLoop::set_template(const Image& frame, const Box& box, int slot) {
     const ExotConfig& c = net_.config();
     sample_target(frame, box, c.template_factor, c.template_size, crop_);
     normalize_rgb(crop_.rgb.data(), crop_.rgb.size() / 3, normalization(c), net_.template_input());
@@ -94,7 +94,7 @@ void ExotTracker::set_template(const Image& frame, const Box& box, int slot) {
     net_.run_template(slot);
 }
 
-FrameResult ExotTracker::initialize(const Image& frame, const Box& box) {
+FrameResult TrackingLoop::initialize(const Image& frame, const Box& box) {
     if (frame.empty()) throw std::invalid_argument("initial frame is empty");
     check_box(box);
     if (box.x >= frame.width || box.y >= frame.height || box.x + box.w <= 0 || box.y + box.h <= 0)
@@ -117,13 +117,13 @@ FrameResult ExotTracker::initialize(const Image& frame, const Box& box) {
     return r;
 }
 
-FrameResult ExotTracker::track(const Image& frame) { return step(frame, state_, kUpdateByConfidence); }
+FrameResult TrackingLoop::track(const Image& frame) { return step(frame, state_, kUpdateByConfidence); }
 
-FrameResult ExotTracker::track_from(const Image& frame, const Box& state, bool update_template) {
+FrameResult TrackingLoop::track_from(const Image& frame, const Box& state, bool update_template) {
     return step(frame, state, update_template ? kUpdateForced : kUpdateNever);
 }
 
-FrameResult ExotTracker::step(const Image& frame, const Box& state, int rule) {
+FrameResult TrackingLoop::step(const Image& frame, const Box& state, int rule) {
     if (!initialized_) throw std::logic_error("track() before initialize()");
     if (frame.empty()) throw std::invalid_argument("frame is empty");
     check_box(state);

@@ -60,9 +60,9 @@ struct FrameResult {
     double template_ms = 0;   //           the template update (0 when none)
 };
 
-class ExotTracker {
+class TrackingLoop {
 public:
-    ExotTracker(std::shared_ptr<const ExotWeights> weights, const TrackerOptions& opt = {});
+    TrackingLoop(std::shared_ptr<const ExotWeights> weights, const TrackerOptions& opt = {});
 
     // Throws std::invalid_argument for an empty frame or an unusable box (the state is then unchanged).
     FrameResult initialize(const Image& frame, const Box& box);
