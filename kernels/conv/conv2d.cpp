@@ -25,6 +25,12 @@ void check_conv_shape(const Conv2dShape& s, const char* what) {
         throw std::invalid_argument(std::string(what) + ": invalid convolution shape");
 }
 
+int64_t checked_conv_k(const Conv2dShape& s, const float* w_oihw, const char* what) {
+    check_conv_shape(s, what);
+    if (!w_oihw) throw std::invalid_argument(std::string(what) + ": null weights");
+    return static_cast<int64_t>(s.kh) * s.kw * s.cin;
+}
+
 namespace {
 
 Im2colGeometry geometry(const Conv2dShape& s, int H, int W, int cblock = 0) {
@@ -135,9 +141,7 @@ std::vector<float> conv_weight_matrix(const Conv2dShape& s, const float* w_oihw,
 
 Conv2dLayer make_conv2d(const Conv2dShape& s, const float* w_oihw, const float* bias_or_null,
                         const float* bn_scale_or_null, const float* bn_shift_or_null) {
-    check_conv_shape(s, "make_conv2d");
-    if (!w_oihw) throw std::invalid_argument("make_conv2d: null weights");
-    const int64_t K = static_cast<int64_t>(s.kh) * s.kw * s.cin;
+    const int64_t K = checked_conv_k(s, w_oihw, "make_conv2d");
     const std::vector<float> m = conv_weight_matrix(s, w_oihw, bn_scale_or_null);
     Conv2dLayer c;
     c.s = s;
@@ -155,9 +159,7 @@ Conv2dLayer make_conv2d(const Conv2dShape& s, const float* w_oihw, const float* 
 
 Conv2dLayer make_conv2d_onednn_order(const Conv2dShape& s, const float* w_oihw, const float* bias_or_null,
                                      const float* bn_scale_or_null, const float* bn_shift_or_null) {
-    check_conv_shape(s, "make_conv2d_onednn_order");
-    if (!w_oihw) throw std::invalid_argument("make_conv2d_onednn_order: null weights");
-    const int64_t K = static_cast<int64_t>(s.kh) * s.kw * s.cin;
+    const int64_t K = checked_conv_k(s, w_oihw, "make_conv2d_onednn_order");
     Conv2dLayer c;
     c.s = s;
     c.cblock = s.kh * s.kw > 1 && s.cin % 16 == 0 ? 16 : 0;

@@ -31,6 +31,9 @@ int conv_out_size(int in, int k, int stride, int pad);
 // Throws std::invalid_argument("<what>: invalid convolution shape") unless every size is
 // positive and the padding non-negative.
 void check_conv_shape(const Conv2dShape& s, const char* what);
+// The same, then a null weight pointer refused ("<what>: null weights"); returns the GEMM
+// depth K = kh * kw * cin.
+int64_t checked_conv_k(const Conv2dShape& s, const float* w_oihw, const char* what);
 
 // OIHW weights as the GEMM matrix [cout, kh*kw*cin], columns ordered (ky, kx, ci) like the
 // im2col columns, or (ci / cblock, ky, kx, ci % cblock) for a channel block cblock (see

@@ -20,9 +20,7 @@ Im2colGeometry grad_geometry(const Conv2dShape& s, int H, int W) {
 }  // namespace
 
 Conv2dInputGrad make_conv2d_input_grad(const Conv2dShape& s, const float* w_oihw, const float* out_scale_or_null) {
-    check_conv_shape(s, "make_conv2d_input_grad");
-    if (!w_oihw) throw std::invalid_argument("make_conv2d_input_grad: null weights");
-    const int64_t K = static_cast<int64_t>(s.kh) * s.kw * s.cin;
+    const int64_t K = checked_conv_k(s, w_oihw, "make_conv2d_input_grad");
     const std::vector<float> m = conv_weight_matrix(s, w_oihw, out_scale_or_null);
     Conv2dInputGrad g;
     g.s = s;

@@ -34,12 +34,7 @@ Problem problem(int64_t M, const PackedMatrix& B, float* C, int64_t ldc, const G
 
 // A is checked by the caller (it is absent when rows are generated).
 void check_packed_args(int64_t M, const PackedMatrix& B, float* C, int64_t ldc, const GemmEpilogue& ep) {
-    if (M < 0) throw std::invalid_argument("gemm_packed: negative M");
-    if (M == 0 || B.n() == 0) return;
-    if (!C || ldc < B.n()) throw std::invalid_argument("gemm_packed: null C or ldc < N");
-    if (ep.residual && ep.ldr < B.n()) throw std::invalid_argument("gemm_packed: residual ldr < N");
-    if ((ep.post_scale == nullptr) != (ep.post_shift == nullptr))
-        throw std::invalid_argument("gemm_packed: post_scale and post_shift go together");
+    if (!gemm_detail::check_output_args("gemm_packed", M, B.n(), C, ldc, ep)) return;
     if (ep.residual == C && !gemm_residual_may_be_output(B, ep, ldc))
         throw std::invalid_argument("gemm_packed: the residual may be C only with ldr == ldc, and with post_scale or "
                                     "residual_after_sum only when K is summed in one block");

@@ -30,12 +30,7 @@ Problem problem(int64_t M, const PackedBf16& B, float* C, int64_t ldc, const Gem
 }
 
 void check_args(int64_t M, const PackedBf16& B, float* C, int64_t ldc, const GemmEpilogue& ep) {
-    if (M < 0) throw std::invalid_argument("gemm_bf16: negative M");
-    if (M == 0 || B.n == 0) return;
-    if (!C || ldc < B.n) throw std::invalid_argument("gemm_bf16: null C or ldc < N");
-    if (ep.residual && ep.ldr < B.n) throw std::invalid_argument("gemm_bf16: residual ldr < N");
-    if ((ep.post_scale == nullptr) != (ep.post_shift == nullptr))
-        throw std::invalid_argument("gemm_bf16: post_scale and post_shift go together");
+    if (!gemm_detail::check_output_args("gemm_bf16", M, B.n, C, ldc, ep)) return;
     if (ep.residual && ep.residual == C && !gemm_bf16_residual_may_be_output(B, ep))
         throw std::invalid_argument("gemm_bf16: with post_scale or residual_after_sum the residual may be C only "
                                     "when K is summed in one block");

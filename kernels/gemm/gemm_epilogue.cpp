@@ -1,6 +1,8 @@
 #include "kernels/gemm/gemm_epilogue.h"
 
 #include <algorithm>
+#include <stdexcept>
+#include <string>
 
 namespace exot {
 namespace gemm_detail {
@@ -36,6 +38,17 @@ void epilogue_on_zero_product(int64_t M, int64_t N, float* C, int64_t ldc, float
             c[n] = v;
         }
     }
+}
+
+bool check_output_args(const char* what, int64_t M, int64_t N, const float* C, int64_t ldc, const GemmEpilogue& ep) {
+    const std::string w(what);
+    if (M < 0) throw std::invalid_argument(w + ": negative M");
+    if (M == 0 || N == 0) return false;
+    if (!C || ldc < N) throw std::invalid_argument(w + ": null C or ldc < N");
+    if (ep.residual && ep.ldr < N) throw std::invalid_argument(w + ": residual ldr < N");
+    if ((ep.post_scale == nullptr) != (ep.post_shift == nullptr))
+        throw std::invalid_argument(w + ": post_scale and post_shift go together");
+    return true;
 }
 
 }  // namespace gemm_detail

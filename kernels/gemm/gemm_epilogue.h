@@ -31,6 +31,10 @@ BlockEpilogue block_epilogue(const GemmEpilogue& ep, float alpha, float beta, bo
 inline bool residual_after_sum(const GemmEpilogue& ep) { return ep.post_scale != nullptr || ep.residual_after_sum; }
 
 // K == 0: the product is zero; only beta * C and the epilogue remain.
+// The checks every packed product makes of C and the epilogue, with `what` ("gemm_packed")
+// leading the messages; false when there is nothing to compute (M or N is 0).
+bool check_output_args(const char* what, int64_t M, int64_t N, const float* C, int64_t ldc, const GemmEpilogue& ep);
+
 void epilogue_on_zero_product(int64_t M, int64_t N, float* C, int64_t ldc, float beta, const GemmEpilogue& ep);
 
 }  // namespace gemm_detail
