@@ -5,3 +5,5 @@ target_link_libraries(exot PRIVATE exot_eval exot_bench exot_viz exot_io exot_co
 if(EXOT_STATIC)
   target_link_options(exot PRIVATE -static)
 endif()
+# build/exot, where the README, tools/demo.sh and .ci/run call it.
+set_target_properties(exot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
