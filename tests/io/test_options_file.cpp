@@ -76,22 +76,24 @@ TEST_CASE("options file: comments, blanks, spacing; missing keys keep the caller
 }
 
 TEST_CASE("options file: bad content is reported with file and line") {
-    std::string e = error_of(write_text("unknown", "odin_epsilon = 0.01\nepsilon = 0.02\n"));
-    CHECK(exot_test::contains(e, ":2: unknown key 'epsilon'"));
-    e = error_of(write_text("twice", "exit_window = 3\nexit_window = 4\n"));
-    CHECK(exot_test::contains(e, ":2: 'exit_window' is set twice"));
-    e = error_of(write_text("noeq", "odin_epsilon 0.01\n"));
-    CHECK(exot_test::contains(e, ":1: expected 'key = value'"));
-    e = error_of(write_text("neg", "odin_epsilon = -0.01\n"));
-    CHECK(exot_test::contains(e, ":1: odin_epsilon must be >= 0"));
-    e = error_of(write_text("nan", "exit_threshold = nan\n"));
-    CHECK(exot_test::contains(e, ":1: exit_threshold must be a finite number"));
-    e = error_of(write_text("window", "exit_window = 2.5\n"));
-    CHECK(exot_test::contains(e, ":1: exit_window must be an integer"));
-    e = error_of(write_text("window0", "exit_window = 0\n"));
-    CHECK(exot_test::contains(e, ":1: exit_window must be an integer"));
-    e = error_of(write_text("empty_value", "exit_threshold =\n"));
-    CHECK(exot_test::contains(e, ":1: exit_threshold must be a finite number"));
-    e = error_of(path_for("does_not_exist"));
-    CHECK(exot_test::contains(e, "cannot open the options file"));
+    struct Bad {
+        const char* name;
+        const char* content;
+        const char* message;
+    };
+    const Bad cases[] = {
+        {"unknown", "odin_epsilon = 0.01\nepsilon = 0.02\n", ":2: unknown key 'epsilon'"},
+        {"twice", "exit_window = 3\nexit_window = 4\n", ":2: 'exit_window' is set twice"},
+        {"noeq", "odin_epsilon 0.01\n", ":1: expected 'key = value'"},
+        {"neg", "odin_epsilon = -0.01\n", ":1: odin_epsilon must be >= 0"},
+        {"nan", "exit_threshold = nan\n", ":1: exit_threshold must be a finite number"},
+        {"window", "exit_window = 2.5\n", ":1: exit_window must be an integer"},
+        {"window0", "exit_window = 0\n", ":1: exit_window must be an integer"},
+        {"empty_value", "exit_threshold =\n", ":1: exit_threshold must be a finite number"},
+    };
+    for (const Bad& c : cases) {
+        INFO(c.name);
+        CHECK(exot_test::contains(error_of(write_text(c.name, c.content)), c.message));
+    }
+    CHECK(exot_test::contains(error_of(path_for("does_not_exist")), "cannot open the options file"));
 }

@@ -22,18 +22,6 @@ bool is_dir(const std::string& p) {
     return fs::is_directory(p, ec);
 }
 
-std::vector<std::string> subfolders(const std::string& dir) {
-    std::vector<std::string> names;
-    std::error_code ec;
-    for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
-        std::error_code dec;
-        if (it->is_directory(dec)) names.push_back(it->path().filename().string());
-    }
-    if (ec) throw std::runtime_error(dir + ": cannot read folder (" + ec.message() + ")");
-    std::sort(names.begin(), names.end());
-    return names;
-}
-
 Sequence read_rmot_sequence(const std::string& dir, const std::string& name) {
     Sequence s;
     s.name = name;
@@ -53,16 +41,7 @@ std::vector<Sequence> read_rmot_split(const std::string& root) {
     if (is_sequence_folder(root))
         return {read_rmot_sequence(root, fs::path(root).lexically_normal().filename().string())};
     std::vector<Sequence> out;
-    for (const std::string& sub : subfolders(root)) {
-        const std::string dir = root + "/" + sub;
-        if (is_sequence_folder(dir)) {
-            out.push_back(read_rmot_sequence(dir, sub));
-            continue;
-        }
-        for (const std::string& sub2 : subfolders(dir))
-            if (is_sequence_folder(dir + "/" + sub2))
-                out.push_back(read_rmot_sequence(dir + "/" + sub2, sub + "/" + sub2));
-    }
+    for (const SequenceFolder& f : find_sequence_folders(root)) out.push_back(read_rmot_sequence(f.dir, f.name));
     if (out.empty())
         throw std::runtime_error(root +
                                  ": no sequence folders (a folder with groundtruth_rect.txt or groundtruth.txt) "
@@ -89,7 +68,7 @@ std::vector<DatasetSplit> read_benchmark(Benchmark b, const std::string& root) {
 
     std::vector<DatasetSplit> splits;
     if (!is_sequence_folder(root))
-        for (const std::string& sub : subfolders(root))
+        for (const std::string& sub : sorted_subfolders(root))
             if (lower(sub) == "auto" || lower(sub) == "human")
                 splits.push_back(DatasetSplit{sub, root + "/" + sub, {}});
     if (splits.empty()) splits.push_back(DatasetSplit{"", root, {}});

@@ -36,6 +36,11 @@ std::string ground_truth_path(const std::string& dir) {
     return "";
 }
 
+
+bool is_separator(char c) { return c == ',' || c == ' ' || c == '\t' || c == '\r'; }
+
+}  // namespace
+
 std::vector<std::string> sorted_subfolders(const std::string& dir) {
     std::vector<std::string> names;
     std::error_code ec;
@@ -50,9 +55,19 @@ std::vector<std::string> sorted_subfolders(const std::string& dir) {
     return names;
 }
 
-bool is_separator(char c) { return c == ',' || c == ' ' || c == '\t' || c == '\r'; }
-
-}  // namespace
+std::vector<SequenceFolder> find_sequence_folders(const std::string& root) {
+    std::vector<SequenceFolder> out;
+    for (const std::string& sub : sorted_subfolders(root)) {
+        const std::string dir = root + "/" + sub;
+        if (is_sequence_folder(dir)) {
+            out.push_back({dir, sub});
+            continue;
+        }
+        for (const std::string& sub2 : sorted_subfolders(dir))
+            if (is_sequence_folder(dir + "/" + sub2)) out.push_back({dir + "/" + sub2, sub + "/" + sub2});
+    }
+    return out;
+}
 
 size_t Sequence::first_present() const {
     for (size_t i = 0; i < ground_truth.size(); ++i)
@@ -125,15 +140,7 @@ Sequence read_sequence(const std::string& dir, const std::string& name) {
 std::vector<Sequence> read_trek150(const std::string& root) {
     require_folder(root);
     std::vector<Sequence> out;
-    for (const std::string& sub : sorted_subfolders(root)) {
-        const std::string dir = root + "/" + sub;
-        if (is_sequence_folder(dir)) {
-            out.push_back(read_sequence(dir, sub));
-            continue;
-        }
-        for (const std::string& sub2 : sorted_subfolders(dir))
-            if (is_sequence_folder(dir + "/" + sub2)) out.push_back(read_sequence(dir + "/" + sub2, sub + "/" + sub2));
-    }
+    for (const SequenceFolder& f : find_sequence_folders(root)) out.push_back(read_sequence(f.dir, f.name));
     if (out.empty())
         throw std::runtime_error(root + ": no sequence folders (a folder with groundtruth_rect.txt or groundtruth.txt) "
                                         "in it or one level below");

@@ -32,6 +32,16 @@ std::vector<Box> read_ground_truth(const std::string& path);
 // True when `dir` holds a ground-truth file (groundtruth_rect.txt or groundtruth.txt).
 bool is_sequence_folder(const std::string& dir);
 
+// The sub-folders of `dir`, in name order; std::runtime_error when it cannot be read.
+std::vector<std::string> sorted_subfolders(const std::string& dir);
+
+// The sequence folders directly below `root` or one level deeper (grouped by category, as
+// TREK-150 and RMOT-223 ship them), in name order; `name` is "seq" or "group/seq".
+struct SequenceFolder {
+    std::string dir, name;
+};
+std::vector<SequenceFolder> find_sequence_folders(const std::string& root);
+
 // The ground truth in `dir` (groundtruth_rect.txt, else groundtruth.txt); empty when `dir` is ""
 // or has neither. Throws as read_ground_truth for an unreadable one.
 std::vector<Box> read_ground_truth_beside(const std::string& dir);
