@@ -2,6 +2,7 @@
 file(GLOB cli_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(exot ${cli_srcs})
 target_link_libraries(exot PRIVATE exot_eval exot_bench exot_viz exot_io exot_core)
+target_compile_definitions(exot PRIVATE EXOT_VERSION="${PROJECT_VERSION}")
 if(EXOT_STATIC)
   target_link_options(exot PRIVATE -static)
 endif()

@@ -8,5 +8,6 @@ int cmd_track(int argc, char** argv);
 int cmd_bench(int argc, char** argv);  // tracker/cli/cmd_bench.cpp
 int cmd_calibrate(int argc, char** argv);
 int cmd_eval(int argc, char** argv);
+int cmd_trax(int argc, char** argv);  // tracker/cli/cmd_trax.cpp
 
 }  // namespace exot

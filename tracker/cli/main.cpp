@@ -19,7 +19,8 @@ const char* kUsage =
     "  calibrate --weights W --data DIR [--out options.txt]   choose epsilon and the exit threshold\n"
     "  eval --weights W --dataset trek150|rmot --root DIR --out DIR   benchmark metrics and exit metrics\n"
     "  bench --weights W [--frames DIR] [--threads N] [--json FILE]   latency per frame and per block\n"
-    "run 'exot COMMAND --help' for a command's options\n";
+    "  trax --weights W           serve the tracker to a TraX client (VOT toolkit) on stdin/stdout or TRAX_SOCKET\n"
+    "run 'exot COMMAND --help' for a command's options, 'exot --version' for the version\n";
 
 }  // namespace
 
@@ -28,6 +29,10 @@ int main(int argc, char** argv) {
         std::fputs(kUsage, argc < 2 ? stderr : stdout);
         return argc < 2 ? 2 : 0;
     }
+    if (!std::strcmp(argv[1], "--version")) {
+        std::printf("exot %s\n", EXOT_VERSION);
+        return 0;
+    }
     const std::string cmd = argv[1];
     try {
         if (cmd == "info") return exot::cmd_info(argc - 2, argv + 2);
@@ -35,6 +40,7 @@ int main(int argc, char** argv) {
         if (cmd == "bench") return exot::cmd_bench(argc - 2, argv + 2);
         if (cmd == "calibrate") return exot::cmd_calibrate(argc - 2, argv + 2);
         if (cmd == "eval") return exot::cmd_eval(argc - 2, argv + 2);
+        if (cmd == "trax") return exot::cmd_trax(argc - 2, argv + 2);
         std::fprintf(stderr, "exot: unknown command '%s' (run 'exot --help' for the commands)\n", cmd.c_str());
         return 2;
     } catch (const std::bad_alloc&) {
