@@ -103,3 +103,10 @@ exot_script_test(torch_model_parity torch_model_parity.sh ${CMAKE_SOURCE_DIR} ${
 set_tests_properties(torch_model_parity PROPERTIES FIXTURES_REQUIRED seed1 SKIP_RETURN_CODE 77 TIMEOUT 300)
 exot_script_test(train_demo_smoke train_demo_smoke.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA}/train_smoke $<TARGET_FILE:exot>)
 set_tests_properties(train_demo_smoke PROPERTIES TIMEOUT 600)
+
+# `exot trax` against a TraX client written from the protocol: boxes equal to `exot track`'s on
+# data/demo_clip (file, memory and data images; stdin/stdout and TCP), malformed messages.
+add_test(NAME trax_session
+  COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_trax.py $<TARGET_FILE:exot>
+          ${CMAKE_SOURCE_DIR}/models/exot-s.exot ${CMAKE_SOURCE_DIR}/data/demo_clip ${CMAKE_BINARY_DIR}/trax_session)
+set_tests_properties(trax_session PROPERTIES TIMEOUT 300)

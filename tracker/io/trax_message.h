@@ -7,7 +7,7 @@
 // arguments. An argument is either bare or enclosed in double quotes; inside it "\n" stands
 // for a newline and a backslash makes the next character literal ("\"", "\\"). An argument of
 // the form key=value whose key has only letters, digits, '.' and '_' (at most 64 of them) is
-// a named property; any other argument is positional (so base64 padding "ab==" stays one).
+// a named property; any other argument is positional (so "image:W;H;rgb;...==" stays one).
 #pragma once
 
 #include <array>
