@@ -80,7 +80,8 @@ add_subdirectory(tracker/cli)
 
 # --- install: the exot binary, the API library and header, the CMake package ---------------
 #   cmake --install build --prefix /opt/exot   ->  bin/exot, include/exot/exot.h,
-#   lib/libexot_tracker_api.a, lib/cmake/ExotEngine/ (find_package(ExotEngine))
+#   lib/libexot_tracker_api.a, lib/cmake/ExotEngine/ (find_package(ExotEngine)),
+#   lib/pkgconfig/exot.pc (pkg-config --cflags --libs exot)
 include(CMakePackageConfigHelpers)
 install(TARGETS exot RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS exot_tracker_api EXPORT ExotEngineTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
@@ -91,6 +92,10 @@ configure_package_config_file(cmake/ExotEngineConfig.cmake.in ${CMAKE_BINARY_DIR
 write_basic_package_version_file(${CMAKE_BINARY_DIR}/ExotEngineConfigVersion.cmake COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_BINARY_DIR}/ExotEngineConfig.cmake ${CMAKE_BINARY_DIR}/ExotEngineConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ExotEngine)
+# lib/pkgconfig/exot.pc for builds without CMake; its prefix is found from its own folder.
+file(RELATIVE_PATH EXOT_PC_UP "/root/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/root")
+configure_file(cmake/exot.pc.in ${CMAKE_BINARY_DIR}/exot.pc @ONLY)
+install(FILES ${CMAKE_BINARY_DIR}/exot.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 option(EXOT_BUILD_EXAMPLES "Build the example programs (examples/)" ON)
 if(EXOT_BUILD_EXAMPLES)

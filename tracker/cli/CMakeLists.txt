@@ -8,3 +8,5 @@ if(EXOT_STATIC)
 endif()
 # build/exot, where the README, tools/demo.sh and .ci/run call it.
 set_target_properties(exot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+# `cmake --install` installs the API library too: building exot (as tools/demo.sh does) builds it.
+add_dependencies(exot exot_tracker_api)
