@@ -110,3 +110,7 @@ add_test(NAME trax_session
   COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_trax.py $<TARGET_FILE:exot>
           ${CMAKE_SOURCE_DIR}/models/exot-s.exot ${CMAKE_SOURCE_DIR}/data/demo_clip ${CMAKE_BINARY_DIR}/trax_session)
 set_tests_properties(trax_session PROPERTIES TIMEOUT 300)
+
+# Every option a command's parser accepts is explained in its --help; exot --help and --version.
+add_test(NAME cli_help
+  COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_help.py ${CMAKE_SOURCE_DIR} $<TARGET_FILE:exot> ${PROJECT_VERSION})

@@ -6,8 +6,12 @@
 #      STARK-style confidence exit).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash tools/setup_debian.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+bash tools/setup_debian.sh --runtime
+# The tests need packages the demo does not (doctest, ...: tools/test.sh installs them); without
+# them build/ is configured without its tests (tools/test.sh turns them on).
+tests=ON
+[ -f /usr/include/doctest/doctest.h ] || tests=OFF
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DEXOT_BUILD_TESTS=$tests >/dev/null
 cmake --build build -j"$(nproc)" --target exot
 out=build/demo
 seq=data/demo/belt-01-yellow_bowl

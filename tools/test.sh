@@ -3,6 +3,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup_debian.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DEXOT_BUILD_TESTS=ON >/dev/null
 cmake --build build -j"$(nproc)"
-cd build && ctest --output-on-failure -j1
+cd build && ctest --output-on-failure --no-tests=error -j1

@@ -25,7 +25,12 @@ const char* kBenchUsage =
     "                  [--isa avx512|avx2|scalar] [--precision fp32|bf16] [--no-baseline] [--nodes] [--trackers T]\n"
     "DIR defaults to data/demo_clip (the bundled clip); frames are cycled if N exceeds them.\n"
     "--no-baseline skips the OpenBLAS baseline run; --nodes prints every conv and GEMM node.\n"
-    "--trackers T also measures T trackers side by side (1 thread each, one model) against one alone.";
+    "--trackers T also measures T trackers side by side (1 thread each, one model) against one alone.\n"
+    "--weights W.exot  the model; --frames DIR  PNG/JPEG frames to run (default data/demo_clip);\n"
+    "--frames-count N  frames measured after the warm-up (default 40); --threads N  threads of the\n"
+    "network (default: the hardware threads); --json FILE  the figures as JSON; --isa  the kernels'\n"
+    "instruction set (default: the best this CPU has, or EXOT_ISA); --precision fp32|bf16  the\n"
+    "network's arithmetic (bf16 needs AVX512_BF16).";
 
 }  // namespace
 

@@ -39,7 +39,9 @@ const char* kCalibrateUsage =
     "3. reports AUROC and FPR at 95% TPR of per-frame S(x_hat), TPR/FPR of the moving average at\n"
     "   phi, and upstream's own numbers (its swapped sets: its AUROC is near 0 for a good detector).\n"
     "--out writes odin_epsilon, exit_threshold and exit_window as 'key = value' lines for\n"
-    "'exot track --config FILE'.";
+    "'exot track --config FILE'.\n"
+    "--weights W.exot  the model; --data DIR  a sequence folder or a TREK-150 root (repeatable);\n"
+    "--threads N  threads of the network (default: the hardware threads).";
 
 const std::vector<double> kDefaultEpsilons = {0.0025, 0.005, 0.01, 0.02, 0.04, 0.08};
 

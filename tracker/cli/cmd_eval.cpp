@@ -44,7 +44,13 @@ const char* kEvalUsage =
     "--json FILE: the summary, overall and per sequence (fractions in 0..1).\n"
     "--resume: keep the sequences that already have complete results in OUT (the toolkits' 'found\n"
     "results, skipping'), track only the others; the summary covers all.\n"
-    "--upstream-compatible: upstream EXOT's analysis reproduced, quirks included (see README, Evaluation).";
+    "--upstream-compatible: upstream EXOT's analysis reproduced, quirks included (see README, Evaluation).\n"
+    "--weights W.exot: the model. --root DIR: the benchmark's folder. --out DIR: where the results go.\n"
+    "--threads N: threads of the network (default: the hardware threads). --no-plots: no PNG plots.\n"
+    "--config FILE: odin_epsilon, exit_threshold, exit_window as 'exot calibrate --out' writes them;\n"
+    "--epsilon E, --exit-window W, --exit-threshold PHI, --exit-hold 0|1 override it and the weights\n"
+    "file's defaults; --no-odin: no ODIN perturbation (the exit decision uses the plain score).\n"
+    "--child, --progress-file FILE: internal, how --jobs starts its child processes.";
 
 }  // namespace
 

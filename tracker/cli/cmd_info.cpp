@@ -9,9 +9,22 @@
 #include "weights_format/weights_file.h"
 
 namespace exot {
+namespace {
+
+const char* kInfoUsage =
+    "usage: exot info WEIGHTS.exot | exot info --cpu [WEIGHTS.exot]\n"
+    "WEIGHTS.exot: prints the model's architecture, tracker defaults and parameter count after\n"
+    "verifying the file (layout, bounds, checksums, finite values, shapes against the config).\n"
+    "--cpu: the CPU features the kernels dispatch on (AVX2, AVX-512, AVX512_BF16, ...) and the ISA chosen.";
+
+}  // namespace
 
 int cmd_info(int argc, char** argv) {
-    CliArgs args(argc, argv, {}, {"cpu"});
+    CliArgs args(argc, argv, {}, {"cpu", "help"});
+    if (args.flag("help")) {
+        std::puts(kInfoUsage);
+        return 0;
+    }
     if (args.flag("cpu")) {
         std::printf("%s", describe_cpu().c_str());
         if (args.positional().empty()) return 0;

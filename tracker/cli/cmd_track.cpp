@@ -39,7 +39,14 @@ const char* kTrackUsage =
     "--exit-hold 1 keeps the search region where the target was last seen on frames scored below\n"
     "the exit threshold (the file's exit_hold key is the default; upstream EXOT has no hold).\n"
     "--precision bf16 runs the convolutions and linear layers on bf16 weights and activations with\n"
-    "fp32 sums (AVX512_BF16 only; an error elsewhere); fp32, the default, is the parity mode.";
+    "fp32 sums (AVX512_BF16 only; an error elsewhere); fp32, the default, is the parity mode.\n"
+    "--weights W.exot: the model. --threads N: threads of the network (default: the hardware threads).\n"
+    "--epsilon E: the ODIN step; --exit-window W: frames in the moving average of the perturbed score;\n"
+    "--exit-threshold PHI: exit when that average is below PHI (defaults: the weights file's).\n"
+    "--no-odin: no ODIN perturbation (the exit decision uses the plain score). --quiet: no per-frame table.\n"
+    "--dump DIR: frame 1's intermediate tensors in the fixtures' tensors.tsv layout.\n"
+    "--replay REF.tsv: crop every frame around a reference run's state (its frames.tsv) and report\n"
+    "how many frames agree.";
 
 volatile std::sig_atomic_t g_stop = 0;
 extern "C" void on_interrupt(int) { g_stop = 1; }
