@@ -268,12 +268,12 @@ def main():
     check(rc == 0, "quit ends the session with exit code 0 (got %d: %s)" % (rc, err))
 
     # TCP: the client listens, the server connects to TRAX_SOCKET (PORT, then HOST:PORT).
-    for form in ("port", "host:port"):
+    for form in ("port", "host:port", "localhost:port"):
         srv = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         srv.bind(("127.0.0.1", 0))
         srv.listen(1)
         port = srv.getsockname()[1]
-        addr = str(port) if form == "port" else "127.0.0.1:%d" % port
+        addr = {"port": str(port), "host:port": "127.0.0.1:%d" % port, "localhost:port": "localhost:%d" % port}[form]
         s = Session({"TRAX_SOCKET": addr}, tcp=srv)
         check_hello(s.receive())
         run_sequence(s, frames[:5], init, ref, [file_image], "tcp " + form)
@@ -335,6 +335,9 @@ def main():
     p = subprocess.run([EXOT, "trax", "--weights", WEIGHTS], env=dict(os.environ, TRAX_SOCKET="localhost:x"),
                        stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=60)
     check(p.returncode == 1 and b"is not PORT or HOST:PORT" in p.stderr, "malformed TRAX_SOCKET: %r" % p.stderr)
+    p = subprocess.run([EXOT, "trax", "--weights", WEIGHTS], env=dict(os.environ, TRAX_SOCKET="example.com:4000"),
+                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=60)
+    check(p.returncode == 1 and b"not a numeric" in p.stderr, "TRAX_SOCKET with a host name: %r" % p.stderr)
 
     if failures:
         print("%d check(s) failed" % len(failures))

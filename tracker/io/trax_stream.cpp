@@ -1,6 +1,6 @@
 #include "tracker/io/trax_stream.h"
 
-#include <netdb.h>
+#include <arpa/inet.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <sys/socket.h>
@@ -34,33 +34,41 @@ std::unique_ptr<TraxStream> TraxStream::connect(const std::string& address, doub
     const long p = std::strtol(port.c_str(), &end, 10);
     if (port.empty() || *end != '\0' || p < 1 || p > 65535 || host.empty())
         throw std::runtime_error("TRAX_SOCKET='" + address + "' is not PORT or HOST:PORT (port 1..65535)");
-    addrinfo hints{};
-    hints.ai_family = AF_UNSPEC;
-    hints.ai_socktype = SOCK_STREAM;
-    addrinfo* found = nullptr;
-    const int gai = ::getaddrinfo(host.c_str(), port.c_str(), &hints, &found);
-    if (gai != 0) throw std::runtime_error("TRAX_SOCKET: cannot resolve '" + host + "': " + ::gai_strerror(gai));
+    // Numeric addresses only (and localhost): no name lookup, which a static binary cannot do
+    // without the build machine's glibc.
+    sockaddr_storage addr{};
+    socklen_t addr_len = 0;
+    const std::string ip = host == "localhost" ? "127.0.0.1" : host;
+    auto* v4 = reinterpret_cast<sockaddr_in*>(&addr);
+    auto* v6 = reinterpret_cast<sockaddr_in6*>(&addr);
+    std::string bare = ip;
+    if (bare.size() > 2 && bare.front() == '[' && bare.back() == ']') bare = bare.substr(1, bare.size() - 2);
+    if (::inet_pton(AF_INET, bare.c_str(), &v4->sin_addr) == 1) {
+        v4->sin_family = AF_INET;
+        v4->sin_port = htons(static_cast<uint16_t>(p));
+        addr_len = sizeof(sockaddr_in);
+    } else if (::inet_pton(AF_INET6, bare.c_str(), &v6->sin6_addr) == 1) {
+        v6->sin6_family = AF_INET6;
+        v6->sin6_port = htons(static_cast<uint16_t>(p));
+        addr_len = sizeof(sockaddr_in6);
+    } else {
+        throw std::runtime_error("TRAX_SOCKET: host '" + host + "' is not a numeric IPv4/IPv6 address or localhost");
+    }
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     std::string last_error;
     int fd = -1;
-    while (fd < 0) {
-        for (addrinfo* ai = found; ai && fd < 0; ai = ai->ai_next) {
-            const int s = ::socket(ai->ai_family, ai->ai_socktype, ai->ai_protocol);
-            if (s < 0) {
-                last_error = std::strerror(errno);
-                continue;
-            }
-            if (::connect(s, ai->ai_addr, ai->ai_addrlen) == 0) {
-                fd = s;
-            } else {
-                last_error = std::strerror(errno);
-                ::close(s);
-            }
+    while (true) {
+        const int s = ::socket(addr.ss_family, SOCK_STREAM, 0);
+        if (s < 0) throw std::runtime_error(std::string("TRAX_SOCKET: cannot create a socket: ") + std::strerror(errno));
+        if (::connect(s, reinterpret_cast<const sockaddr*>(&addr), addr_len) == 0) {
+            fd = s;
+            break;
         }
-        if (fd >= 0 || std::chrono::steady_clock::now() >= deadline) break;
+        last_error = std::strerror(errno);
+        ::close(s);
+        if (std::chrono::steady_clock::now() >= deadline) break;
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    ::freeaddrinfo(found);
     if (fd < 0)
         throw std::runtime_error("TRAX_SOCKET: no TraX client listening at " + host + ":" + port + " within " +
                                  std::to_string(static_cast<int>(timeout_s)) + " s (" + last_error + ")");

@@ -1,7 +1,8 @@
 // The byte stream a TraX session runs over: the process's stdin/stdout, or a TCP connection
 // when TRAX_SOCKET is set. As libtrax's server does, the tracker connects to the client,
 // which listens: TRAX_SOCKET=PORT means 127.0.0.1:PORT (libtrax reads only a port);
-// HOST:PORT is accepted too. The connection is retried for `connect_timeout_s` seconds,
+// HOST:PORT is accepted too, HOST a numeric IPv4/IPv6 address ([::1] allowed) or localhost (no
+// name lookup, so the static binary needs no glibc NSS at run time). The connection is retried for `connect_timeout_s` seconds,
 // since the client may start listening after it has started the tracker.
 #pragma once
 
