@@ -1,7 +1,9 @@
 # bench: latency per frame and per node, Trackers side by side (through the API), the FMA peak
 # loops, and the OpenBLAS baseline path -- the only code of the engine that links OpenBLAS.
 if(EXOT_STATIC)
-  find_library(OPENBLAS_LIB NAMES libopenblas.a REQUIRED)
+  # Its own cache name, so a build folder reconfigured with -DEXOT_STATIC=ON does not keep the .so.
+  find_library(OPENBLAS_STATIC_LIB NAMES libopenblas.a REQUIRED)
+  set(OPENBLAS_LIB ${OPENBLAS_STATIC_LIB})
 else()
   find_library(OPENBLAS_LIB NAMES openblas REQUIRED)
 endif()

@@ -42,6 +42,14 @@ TEST_CASE("arguments: bare and quoted, escapes, properties and look-alikes") {
     CHECK(m.property("none", "def") == "def");
 }
 
+TEST_CASE("a message as libtrax writes it: everything quoted, a space after the last argument") {
+    const Message m = parsed(R"(@@TRAX:initialize "file:///d/00000001.jpg" "10.0000,20.5000,30.0000,40.0000" "trax.version=3" )");
+    CHECK(m.type == MessageType::Initialize);
+    REQUIRE(m.arguments.size() == 2);
+    CHECK(parse_rectangle(m.arguments[1]) == std::array<double, 4>{10, 20.5, 30, 40});
+    CHECK(m.property("trax.version") == "3");
+}
+
 TEST_CASE("a 64-character key is a property, 65 is not") {
     const std::string k64(64, 'k');
     CHECK(parsed("@@TRAX:state a " + k64 + "=1").property(k64) == "1");
