@@ -24,6 +24,7 @@
 #include "tracker/eval/box_metrics.h"
 #include "tracker/eval/dataset.h"
 #include "tracker/eval/eval_files.h"
+#include "tracker/eval/run_fingerprint.h"
 
 namespace fs = std::filesystem;
 
@@ -154,9 +155,9 @@ TEST_CASE("eval writes toolkit-format results and a JSON summary that matches th
     // The scores file: a settings header, a column header, then one line per frame.
     {
         const std::string s = slurp(out1 + "/seqB_scores.txt");
-        CHECK(contains(s,
-                       "# exot eval: odin_epsilon=0.0025 exit_window=20 exit_threshold=0.55 init_frame=0\n"
-                       "# conf,score,score_perturbed,score_avg,exit\n"));
+        CHECK(contains(s, "# exot eval: odin_epsilon=0.0025 exit_window=20 exit_threshold=0.55 exit_hold=0 odin=1 "
+                          "weights=" + exot::weights_fingerprint(tiny_weights_path()) + " init_frame=0\n"
+                          "# conf,score,score_perturbed,score_avg,exit\n"));
     }
 
     // The JSON: every key, fractions in 0..1, and the same numbers as recomputed here from the

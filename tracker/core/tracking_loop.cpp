@@ -44,14 +44,23 @@ bool ood_finite(const OodHead& head) {
 
 }  // namespace
 
+ResolvedSettings resolve_settings(const ExotConfig& c, const TrackerOptions& opt) {
+    ResolvedSettings r;
+    r.epsilon = opt.epsilon >= 0 ? opt.epsilon : c.odin_epsilon;
+    r.exit_window = opt.exit_window >= 1 ? opt.exit_window : c.exit_window;
+    r.exit_threshold = std::isnan(opt.exit_threshold) ? c.exit_threshold : opt.exit_threshold;
+    r.exit_hold = opt.exit_hold >= 0 ? opt.exit_hold == 1 : c.exit_hold;
+    r.odin = opt.odin;
+    return r;
+}
+
 TrackingLoop::TrackingLoop(std::shared_ptr<const ExotWeights> weights, const TrackerOptions& opt)
     : net_(std::move(weights), opt.keep_intermediates, opt.gemm_kernels ? *opt.gemm_kernels : our_gemm_kernels()),
       opt_(opt) {
-    const ExotConfig& c = net_.config();
-    epsilon_ = opt.epsilon >= 0 ? opt.epsilon : c.odin_epsilon;
-    exit_hold_ = opt.exit_hold >= 0 ? opt.exit_hold == 1 : c.exit_hold;
-    exit_ = ExitDecision(opt.exit_window >= 1 ? opt.exit_window : c.exit_window,
-                         std::isnan(opt.exit_threshold) ? c.exit_threshold : opt.exit_threshold);
+    const ResolvedSettings r = resolve_settings(net_.config(), opt);
+    epsilon_ = r.epsilon;
+    exit_hold_ = r.exit_hold;
+    exit_ = ExitDecision(r.exit_window, r.exit_threshold);
     if (const OodHead* ood = net_.ood_head(); ood && opt_.odin) {
         const OodHeadWeights& w = ood->weights();
         odin_grad_ = std::make_unique<OodGradient>(w, net_.gemm_kernels());

@@ -28,6 +28,17 @@ struct TrackerOptions {
     const GemmKernelSet* gemm_kernels = nullptr;
 };
 
+// The settings a TrackingLoop runs with: each option, or the weights file's default where it
+// is unset. What `exot eval` records beside its results.
+struct ResolvedSettings {
+    double epsilon = 0;
+    int exit_window = 0;
+    double exit_threshold = 0;
+    bool exit_hold = false;
+    bool odin = true;
+};
+ResolvedSettings resolve_settings(const ExotConfig& config, const TrackerOptions& opt);
+
 struct FrameResult {
     int frame = 0;            // 0 = the initialisation frame
     Box box;                  // output box in image pixels (after clip_box)
@@ -76,6 +87,8 @@ public:
     const Box& state() const { return state_; }
     bool exit_aware() const { return net_.ood_head() != nullptr; }
     double epsilon() const { return epsilon_; }
+    bool exit_hold() const { return exit_hold_; }
+    bool odin() const { return opt_.odin; }
     ExotNetwork& network() { return net_; }
     const ExitDecision& exit_decision() const { return exit_; }
     // The ODIN step of the last tracked frame (gradient, sign tensor, x_hat and the head run on

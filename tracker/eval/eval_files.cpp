@@ -45,17 +45,6 @@ std::string num(double v, const char* f) {
     return buf;
 }
 
-// The fewest digits that read back to the same double.
-std::string shortest(double v) {
-    if (std::isnan(v)) return "nan";
-    char buf[64];
-    for (int digits = 1; digits <= 17; ++digits) {
-        std::snprintf(buf, sizeof buf, "%.*g", digits, v + 0.0);
-        if (std::strtod(buf, nullptr) == v) break;
-    }
-    return buf;
-}
-
 std::vector<std::string> read_lines(const std::string& path) {
     std::ifstream f(path);
     if (!f) throw std::runtime_error(path + ": cannot open the result file");
@@ -128,8 +117,7 @@ void write_sequence_run(const std::string& out_dir, const std::string& name, con
         boxes += num(b.x, "%.4f") + "," + num(b.y, "%.4f") + "," + num(b.w, "%.4f") + "," + num(b.h, "%.4f") + "\n";
         times += num(r.seconds[i], "%.8f") + "\n";
     }
-    scores = "# exot eval: odin_epsilon=" + shortest(r.epsilon) + " exit_window=" + std::to_string(r.exit_window) +
-             " exit_threshold=" + shortest(r.exit_threshold) + " init_frame=" + std::to_string(r.init_frame) +
+    scores = "# exot eval: " + fingerprint_words(r.fingerprint) + " init_frame=" + std::to_string(r.init_frame) +
              "\n# conf,score,score_perturbed,score_avg,exit\n";
     // %.9g: a float reads back to the same float, so a summary from the files equals one from memory.
     for (size_t i = 0; i < n; ++i)
@@ -155,16 +143,11 @@ SequenceRun read_sequence_run(const std::string& out_dir, const std::string& nam
         ++line_no;
         if (!l.empty() && l[0] == '#') {
             // key=value settings on the first header line
-            for (const auto& [key, value] : split_key_value_words(l.substr(1))) {
-                const double v = std::strtod(value.c_str(), nullptr);
-                if (key == "odin_epsilon")
-                    r.epsilon = v;
-                else if (key == "exit_window")
-                    r.exit_window = static_cast<int>(v);
-                else if (key == "exit_threshold")
-                    r.exit_threshold = v;
-                else if (key == "init_frame")
-                    r.init_frame = static_cast<size_t>(v);
+            if (sl.empty() && line_no == 1) {
+                const auto words = split_key_value_words(l.substr(1));
+                r.fingerprint = parse_fingerprint(words);
+                for (const auto& [key, value] : words)
+                    if (key == "init_frame") r.init_frame = static_cast<size_t>(std::strtod(value.c_str(), nullptr));
             }
             continue;
         }

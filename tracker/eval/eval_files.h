@@ -3,7 +3,8 @@
 //
 //   OUT/<seq>.txt              one "x,y,w,h" line per frame (frames before the initialisation
 //                              frame, where nothing was tracked: -1,-1,-1,-1)
-//   OUT/<seq>_scores.txt       '#' header lines (the first holds key=value run settings), then
+//   OUT/<seq>_scores.txt       '#' header lines (the first holds the key=value fingerprint of
+//                              the weights and settings, tracker/eval/run_fingerprint.h), then
 //                              one "conf,score,score_perturbed,score_avg,exit" line per frame;
 //                              exit is 1 (the tracker says absent), 0, or -1 for frames not
 //                              tracked (their scores are nan)
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "tracker/core/box.h"
+#include "tracker/eval/run_fingerprint.h"
 
 namespace exot {
 
@@ -28,9 +30,7 @@ struct SequenceRun {
     std::vector<int> exit;        // 1 exit, 0 on target, -1 not tracked
     std::vector<double> seconds;  // compute time per frame
     size_t init_frame = 0;        // the frame the tracker was initialised on
-    double epsilon = NAN;         // the run's ODIN step, exit threshold phi and window
-    double exit_threshold = NAN;
-    int exit_window = 0;
+    RunFingerprint fingerprint;   // the weights and settings that produced it (ODIN step, phi, window ...)
 
     size_t size() const { return boxes.size(); }
     // Appends one frame (all series together).

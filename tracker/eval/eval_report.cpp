@@ -33,7 +33,7 @@ void write_sequence_plots(const std::string& out, const Sequence& seq, const Seq
     fs::create_directories(fs::path(base).parent_path(), ec);
     if (run.init_frame < seq.size()) {
         ExitPlotData d;
-        d.threshold = run.exit_threshold;
+        d.threshold = run.fingerprint.settings.exit_threshold;
         for (size_t i = run.init_frame; i < seq.size(); ++i) {
             d.frame.push_back(static_cast<int>(i));
             d.score_perturbed.push_back(run.score_perturbed[i]);

@@ -137,7 +137,7 @@ SequenceEval evaluate_sequence(const Sequence& seq, const SequenceRun& run, BoxM
     SequenceEval e;
     e.name = seq.name;
     e.frames = seq.size();
-    e.exit_threshold = run.exit_threshold;
+    e.exit_threshold = run.fingerprint.settings.exit_threshold;
     try {
         e.box = sequence_box_metrics(run.boxes, seq.ground_truth, mode);
         e.trek = trek150_scores(run.boxes, seq.ground_truth);

@@ -162,7 +162,8 @@ void run_split_in_children(const std::vector<std::string>& base_args, const Sequ
 
 }  // namespace
 
-void run_jobs_in_process(const std::shared_ptr<const ExotWeights>& weights, const TrackerOptions& opt,
+void run_jobs_in_process(const std::shared_ptr<const ExotWeights>& weights, const std::string& weights_fp,
+                         const TrackerOptions& opt,
                          const std::vector<SequenceJob>& jobs, const std::string& progress_file, bool show_progress) {
     const std::vector<const Sequence*> all = job_sequences(jobs);
     EvalProgress progress(total_frames(all), all.size());
@@ -175,7 +176,7 @@ void run_jobs_in_process(const std::shared_ptr<const ExotWeights>& weights, cons
         for (const Sequence* s : j.sequences) {
             ++k;
             const std::string what = "sequence " + std::to_string(k) + "/" + std::to_string(all.size()) + " " + s->name;
-            const SequenceRun r = run_sequence(tracker, *s, [&](size_t i) {
+            SequenceRun r = run_sequence(tracker, *s, [&](size_t i) {
                 ++done;
                 if (show_progress)
                     progress.update(done, what + " frame " + std::to_string(i + 1) + "/" + std::to_string(s->size()),
@@ -185,6 +186,7 @@ void run_jobs_in_process(const std::shared_ptr<const ExotWeights>& weights, cons
                     last_file = Clock::now();
                 }
             });
+            r.fingerprint.weights = weights_fp;
             write_sequence_run(j.out, s->name, r);
             write_progress_file(progress_file, Done{done, k});
             if (show_progress && !progress.tty()) progress.update(done, what + " done", true);

@@ -14,10 +14,12 @@
 
 namespace exot {
 
-// Tracks every sequence of `jobs` with one tracker. `progress_file` (if not empty) receives
+// Tracks every sequence of `jobs` with one tracker; `weights_fp` (weights_fingerprint() of the
+// weights file) goes into each result's fingerprint. `progress_file` (if not empty) receives
 // the frame and finished-sequence counts for a parent process; `show_progress` prints the
 // progress line on stderr.
-void run_jobs_in_process(const std::shared_ptr<const ExotWeights>& weights, const TrackerOptions& opt,
+void run_jobs_in_process(const std::shared_ptr<const ExotWeights>& weights, const std::string& weights_fp,
+                         const TrackerOptions& opt,
                          const std::vector<SequenceJob>& jobs, const std::string& progress_file, bool show_progress);
 
 // Tracks them in `workers` child processes per split (its sequences split by length, longest

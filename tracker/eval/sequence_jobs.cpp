@@ -49,15 +49,21 @@ std::vector<SequenceJob> select_sequence_jobs(const std::vector<DatasetSplit>& s
     return jobs;
 }
 
-size_t drop_completed_sequences(std::vector<SequenceJob>& jobs) {
+size_t drop_completed_sequences(std::vector<SequenceJob>& jobs, const RunFingerprint& wanted,
+                                std::vector<std::string>& stale) {
     size_t dropped = 0;
     for (SequenceJob& j : jobs) {
         std::vector<const Sequence*> left;
         for (const Sequence* s : j.sequences) {
             bool complete = false;
             try {
-                complete = std::filesystem::exists(run_scores_path(j.out, s->name)) &&
-                           read_sequence_run(j.out, s->name, s->size()).size();
+                if (std::filesystem::exists(run_scores_path(j.out, s->name))) {
+                    const SequenceRun r = read_sequence_run(j.out, s->name, s->size());
+                    const std::string diff = fingerprint_differences(r.fingerprint, wanted);
+                    complete = diff.empty();
+                    if (!complete)
+                        stale.push_back((j.split->name.empty() ? "" : j.split->name + "/") + s->name + ": " + diff);
+                }
             } catch (const std::exception&) {
                 complete = false;  // unreadable or partial: run it again
             }

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "tracker/eval/benchmark_layout.h"
+#include "tracker/eval/run_fingerprint.h"
 
 namespace exot {
 
@@ -26,8 +27,12 @@ std::vector<SequenceJob> select_sequence_jobs(const std::vector<DatasetSplit>& s
                                               const std::vector<std::string>& wanted, const std::string& root);
 
 // Removes from `jobs` the sequences whose result files are complete (the toolkits' "found
-// results, skipping"); an unreadable or partial result is run again. Returns how many were removed.
-size_t drop_completed_sequences(std::vector<SequenceJob>& jobs);
+// results, skipping") and were made with the fingerprint `wanted` (the same weights file bytes
+// and settings); an unreadable or partial result is run again. A complete result with another
+// fingerprint is run again too, and `stale` receives "<seq>: <what differs>" for it. Returns
+// how many were removed.
+size_t drop_completed_sequences(std::vector<SequenceJob>& jobs, const RunFingerprint& wanted,
+                                std::vector<std::string>& stale);
 
 // The sequences of all jobs, in order.
 std::vector<const Sequence*> job_sequences(const std::vector<SequenceJob>& jobs);

@@ -11,9 +11,13 @@ namespace exot {
 SequenceRun run_sequence(TrackingLoop& tracker, const Sequence& seq, const std::function<void(size_t)>& on_frame) {
     SequenceRun r;
     r.init_frame = seq.first_present();
-    r.epsilon = tracker.epsilon();
-    r.exit_window = tracker.exit_decision().window();
-    r.exit_threshold = tracker.exit_decision().threshold();
+    ResolvedSettings& s = r.fingerprint.settings;  // the weights' fingerprint is the caller's to add
+    s.epsilon = tracker.epsilon();
+    s.exit_window = tracker.exit_decision().window();
+    s.exit_threshold = tracker.exit_decision().threshold();
+    s.exit_hold = tracker.exit_hold();
+    s.odin = tracker.odin();
+    r.fingerprint.recorded = true;
     const float nan = NAN;
     try {
         for (size_t i = 0; i < seq.size(); ++i) {
