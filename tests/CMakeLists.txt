@@ -103,3 +103,12 @@ exot_script_test(torch_model_parity torch_model_parity.sh ${CMAKE_SOURCE_DIR} ${
 set_tests_properties(torch_model_parity PROPERTIES FIXTURES_REQUIRED seed1 SKIP_RETURN_CODE 77 TIMEOUT 300)
 exot_script_test(train_demo_smoke train_demo_smoke.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA}/train_smoke $<TARGET_FILE:exot>)
 set_tests_properties(train_demo_smoke PROPERTIES TIMEOUT 600)
+
+# A sharded evaluation on a real Slurm (tools/slurm/): a one-node cluster started and stopped by
+# the test (Debian's slurm-wlm and munge; skipped with a message without them or without root):
+# 4 shards and the merge over data/demo against a single-process run, and a shard cancelled
+# mid-sequence, then resubmitted. About a minute; run alone (it starts daemons and fills both cores).
+add_test(NAME slurm_eval_array
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/slurm_eval_array.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:exot>
+          ${EXOT_TESTDATA})
+set_tests_properties(slurm_eval_array PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)

@@ -15,6 +15,10 @@ PACKAGES=(
   python3-opencv python3-pil                 # tools/train_demo.py, tools/demo_scenes.py: drawing, crops, JPEG
   python3-skimage mate-backgrounds           # photographs for the generated belt scenes
 )
+# With --tests (tools/test.sh): also what only the tests use.
+TEST_PACKAGES=(
+  slurm-wlm munge                            # the slurm_eval_array test: a one-node Slurm cluster
+)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -24,5 +28,18 @@ if [ ${#missing[@]} -gt 0 ]; then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
   apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+if [ "${1:-}" = "--tests" ]; then
+  missing=()
+  for p in "${TEST_PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if [ ${#missing[@]} -gt 0 ]; then
+    echo "installing for the tests: ${missing[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    # Not fatal: the tests that need them say they are skipped.
+    (apt-get update -qq && apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null) ||
+      echo "setup: could not install ${missing[*]}: the tests that need them will be skipped"
+  fi
 fi
 echo "setup: all packages present"
