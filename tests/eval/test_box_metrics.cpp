@@ -12,6 +12,7 @@
 #include "tracker/eval/dataset.h"
 #include "tracker/eval/eval_files.h"
 #include "tracker/eval/eval_summary.h"
+#include "tracker/eval/exit_metrics.h"
 
 using exot::Box;
 using exot::BoxMetricsMode;
@@ -204,7 +205,7 @@ exot::Sequence six_frames() {
 
 exot::SequenceRun six_run() {
     exot::SequenceRun r;
-    r.exit_threshold = 0.55;
+    r.fingerprint.settings.exit_threshold = 0.55;
     const float nan = NAN;
     r.add({0, 0, 8, 8}, 1, nan, nan, nan, 0, 0.01);
     const float sp[5] = {0.9f, 0.8f, 0.3f, 0.85f, 0.7f}, cf[5] = {0.9f, 0.6f, 0.4f, 0.7f, 0.2f};
@@ -276,4 +277,85 @@ TEST_CASE("frames before the initialisation frame are not scored; summaries aver
     CHECK(sum.exot.absent == 2);
     CHECK(sum.tracked == 9);
     CHECK_THROWS_AS(exot::evaluate_sequence(s, exot::SequenceRun{}, BoxMetricsMode::Standard), std::runtime_error);
+}
+
+TEST_CASE("upstream's STARK analysis: box curves over every frame (exclude_invalid_frames=False)") {
+    const exot::BoxMetrics all = exot::sequence_box_metrics(pred5(), gt5(), BoxMetricsMode::UpstreamAllFrames);
+    CHECK(all.visible == 4);
+    CHECK(all.frames == 5);
+    // The upstream curves above times 4 visible / 5 frames; the absent frame stays a hit of the centre curves.
+    CHECK(near(all.auc, 11.75 / 21 * 4 / 5));
+    CHECK(near(all.op75, 2.0 / 5));
+    CHECK(near(all.precision20, 5.0 / 5));
+    CHECK(near(all.norm_precision20, 3.0 / 5));
+    // No visible frame: NaN as in the other modes (upstream cannot initialise there).
+    const std::vector<Box> none = {kAbsent, kAbsent};
+    CHECK(std::isnan(exot::sequence_box_metrics(none, none, BoxMetricsMode::UpstreamAllFrames).auc));
+}
+
+TEST_CASE("upstream mode: the STARK row on every frame and on its decision conf > 0.5 (results_new)") {
+    // conf of frames 1..5: present {0.6, 0.9, 0.8}, absent {0.7, 0.2}. Upstream's walk over
+    // conf itself (in = absent, out = present, frame order): 0.6 < 0.7 visits out first, so
+    // tp = {2,2,1,0,0,0}, fp = {3,2,2,2,1,0} and its AUROC is 1/3. On the decision the scores are
+    // present {1, 1, 1}, absent {1, 0}: 1 < 1 is false, tp = {2,1,0,0,0,0}, fp = {3,3,3,2,1,0}, AUROC 0.
+    exot::SequenceRun r = six_run();
+    const float cf[5] = {0.6f, 0.9f, 0.7f, 0.2f, 0.8f};
+    for (int i = 0; i < 5; ++i) r.conf[size_t(i) + 1] = cf[i];
+    CHECK(near(exot::upstream_fpr_auroc({0.6f, 0.9f, 0.8f}, {0.7f, 0.2f}).auroc, 1.0 / 3, 1e-7));
+    const exot::SequenceEval up = exot::evaluate_sequence(six_frames(), r, BoxMetricsMode::Upstream);
+    CHECK(up.stark.auroc == 0.0);
+    CHECK(up.stark.fpr95 == 1.0);
+    // The decision rates are the same as by default.
+    const exot::SequenceEval st = exot::evaluate_sequence(six_frames(), r, BoxMetricsMode::Standard);
+    CHECK(up.stark.tpr == st.stark.tpr);
+    CHECK(up.stark.fpr == st.stark.fpr);
+    // Box columns: EXOT's over the 4 visible frames, STARK's over all 6 (the boxes equal the truth).
+    CHECK(near(up.box.auc, 20.0 / 21));
+    CHECK(near(up.stark_box.auc, 20.0 / 21 * 4 / 6));
+    CHECK(st.stark_box.auc == st.box.auc);
+    const exot::EvalSummary sum = exot::summarize("", {up});
+    CHECK(near(sum.stark_box.auc, up.stark_box.auc));
+}
+
+TEST_CASE("a sequence without absent frames and one with every frame absent, in both modes") {
+    // No absent frame: upstream's calculate_auroc takes np.max of the empty "in" set and fails;
+    // here the exit metrics are NaN and the sequence is left out of their averages.
+    exot::Sequence vis = six_frames();
+    vis.ground_truth[3] = vis.ground_truth[4] = {0, 0, 8, 8};
+    // Every frame absent: nothing to start from, so nothing is tracked (init_frame = size).
+    exot::Sequence gone = six_frames();
+    gone.name = "gone";
+    for (Box& b : gone.ground_truth) b = kAbsent;
+    exot::SequenceRun none;
+    none.init_frame = 6;
+    for (int i = 0; i < 6; ++i) none.add(kAbsent, NAN, NAN, NAN, NAN, -1, 0);
+    for (BoxMetricsMode mode : {BoxMetricsMode::Standard, BoxMetricsMode::Upstream}) {
+        const exot::SequenceEval v = exot::evaluate_sequence(vis, six_run(), mode);
+        CHECK(v.exot.absent == 0);
+        CHECK(std::isnan(v.exot.auroc));
+        CHECK(std::isnan(v.exot.fpr95));
+        CHECK(std::isnan(v.stark.auroc));
+        CHECK(std::isnan(v.exot.fpr));
+        CHECK(std::isfinite(v.box.auc));
+        const exot::SequenceEval g = exot::evaluate_sequence(gone, none, mode);
+        CHECK(g.tracked == 0);
+        CHECK(g.box.visible == 0);
+        CHECK(std::isnan(g.box.auc));
+        CHECK(std::isnan(g.stark_box.auc));
+        CHECK(std::isnan(g.trek.ss));
+        CHECK(std::isnan(g.exot.auroc));
+        const exot::SequenceEval e = exot::evaluate_sequence(six_frames(), six_run(), mode);
+        const exot::EvalSummary sum = exot::summarize("", {e, v, g});
+        CHECK(sum.exit_sequences == 1);  // only six_frames has both kinds of frames
+        CHECK(sum.exot.auroc == e.exot.auroc);
+        CHECK(near(sum.box.auc, (e.box.auc + v.box.auc) / 2));  // the empty one does not count
+        CHECK(sum.frames == 18);
+        const std::string text = exot::format_summary(sum, mode != BoxMetricsMode::Standard);
+        CHECK(text.find("3 sequences, 18 frames") != std::string::npos);
+        // Only the empty sequence: every figure n/a, no failure.
+        const exot::EvalSummary only = exot::summarize("", {g});
+        CHECK(std::isnan(only.box.auc));
+        CHECK(std::isnan(only.exot.auroc));
+        CHECK(exot::format_summary(only, false).find("n/a") != std::string::npos);
+    }
 }

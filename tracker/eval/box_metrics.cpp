@@ -141,7 +141,7 @@ std::vector<double> normalized_center_thresholds() { return grid(51, 0.01); }
 
 BoxMetrics sequence_box_metrics(const std::vector<Box>& pred_in, const std::vector<Box>& gt, BoxMetricsMode mode) {
     check_sizes(pred_in, gt, "sequence_box_metrics");
-    const bool upstream = mode == BoxMetricsMode::Upstream;
+    const bool upstream = mode != BoxMetricsMode::Standard;
     std::vector<Box> pred = pred_in;
     if (upstream) {
         for (Box& b : pred) b = Box{std::trunc(b.x), std::trunc(b.y), std::trunc(b.w), std::trunc(b.h)};
@@ -168,10 +168,11 @@ BoxMetrics sequence_box_metrics(const std::vector<Box>& pred_in, const std::vect
     m.visible = ious.size();
     // Upstream sets the centre errors of absent frames to -1: a hit at every threshold.
     const size_t absent_hits = upstream ? absent : 0;
-    m.success = curve(ious, upstream ? upstream_overlap_thresholds() : overlap_thresholds(), 0, m.visible, above);
-    m.precision = curve(errors, center_thresholds(), absent_hits, m.visible, at_most);
+    const size_t n = mode == BoxMetricsMode::UpstreamAllFrames && m.visible ? m.frames : m.visible;
+    m.success = curve(ious, upstream ? upstream_overlap_thresholds() : overlap_thresholds(), 0, n, above);
+    m.precision = curve(errors, center_thresholds(), absent_hits, n, at_most);
     m.norm_precision = curve(norm_errors, upstream ? upstream_normalized_thresholds() : normalized_center_thresholds(),
-                             absent_hits, m.visible, at_most);
+                             absent_hits, n, at_most);
     finish(m);
     return m;
 }

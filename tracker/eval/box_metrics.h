@@ -7,10 +7,13 @@
 // scored; the first frame's box is taken from the ground truth, as both upstream EXOT's
 // analysis and the TREK-150 toolkit do (that is where the tracker was initialised).
 //
-// Two modes for the benchmark metrics (the toolkit scores are the same in both):
+// The modes of the benchmark metrics (the toolkit scores are the same in all):
 // - Standard: the metrics over visible frames only, IoU of continuous boxes.
-// - Upstream: EXOT's lib/test/analysis (extract_results.py with exclude_invalid_frames,
-//   plot_results.py) reproduced, quirks included -- see sequence_box_metrics().
+// - Upstream: EXOT's lib/test/analysis (extract_results.py with exclude_invalid_frames=True,
+//   as tracking/analysis_results.py calls it for EXOT; plot_results.py) reproduced, quirks
+//   included -- see sequence_box_metrics().
+// - UpstreamAllFrames: the same with exclude_invalid_frames=False, as analysis_results.py
+//   calls it for STARK: every curve divided by the number of frames, absent ones included.
 // All fractions are in 0..1; a metric with no visible frame to average over is NaN.
 #pragma once
 
@@ -21,7 +24,7 @@
 
 namespace exot {
 
-enum class BoxMetricsMode { Standard, Upstream };
+enum class BoxMetricsMode { Standard, Upstream, UpstreamAllFrames };
 
 // IoU of boxes with continuous coordinates (area = w * h), exactly as the TREK-150 toolkit's
 // rect_iou: intersection / (union + DBL_EPSILON), clipped to [0, 1].
@@ -85,8 +88,12 @@ struct Trek150Scores {
 //   - IoU = box_iou_pixels; success = IoU > t over visible frames, N = visible;
 //   - centre and normalised errors of absent frames are set to -1, so they count as hits at
 //     every threshold while N stays the visible count: precision and P_norm can exceed 1;
-//   - the overlap grid is torch.arange(0, 1.05, 0.05) (two values one ulp above i * 0.05) and
+//   - the overlap grid is torch.arange(0, 1.05, 0.05) in float64 as extract_results.py builds
+//     it (two values one ulp above i * 0.05; print_results reads OP75 from the 16th point) and
 //     the normalised one arange(51) / 100.
+// UpstreamAllFrames: as Upstream, but N = every frame of the sequence (absent frames then count
+//   as misses in the success curve and as hits in the precision curves); NaN curves still when
+//   no frame is visible.
 BoxMetrics sequence_box_metrics(const std::vector<Box>& pred, const std::vector<Box>& gt,
                                 BoxMetricsMode mode = BoxMetricsMode::Standard);
 

@@ -24,7 +24,7 @@ ExitRates exit_rates(const std::vector<double>& scores, const std::vector<bool>&
     }
     if (r.present) r.tpr = static_cast<double>(keep_p) / static_cast<double>(r.present);
     if (r.absent) r.fpr = static_cast<double>(keep_a) / static_cast<double>(r.absent);
-    if (mode == BoxMetricsMode::Upstream) {
+    if (mode != BoxMetricsMode::Standard) {
         const UpstreamOodMetrics u = upstream_fpr_auroc(sp, sa);
         r.auroc = u.auroc;
         r.fpr95 = 1.0 - u.tnr;
@@ -80,8 +80,8 @@ std::string json_curve(const std::vector<double>& c) {
 }
 
 // The metric fields shared by a sequence and a summary, as "key": value lines.
-std::string json_metrics(const BoxMetrics& b, const Trek150Scores& t, const ExitRates& e, const ExitRates& s,
-                         const std::string& ind) {
+std::string json_metrics(const BoxMetrics& b, const BoxMetrics& sb, const Trek150Scores& t, const ExitRates& e,
+                         const ExitRates& s, const std::string& ind) {
     std::string o;
     auto field = [&](const std::string& k, const std::string& v) { o += ind + json_string(k) + ": " + v + ",\n"; };
     field("frames", std::to_string(b.frames));
@@ -101,7 +101,9 @@ std::string json_metrics(const BoxMetrics& b, const Trek150Scores& t, const Exit
     field("tpr_at_phi", summary_number(e.tpr));
     field("fpr_at_phi", summary_number(e.fpr));
     o += ind + "\"stark\": {\"auroc\": " + summary_number(s.auroc) + ", \"fpr\": " + summary_number(s.fpr95) +
-         ", \"tpr_at_decision\": " + summary_number(s.tpr) + ", \"fpr_at_decision\": " + summary_number(s.fpr) + "},\n";
+         ", \"tpr_at_decision\": " + summary_number(s.tpr) + ", \"fpr_at_decision\": " + summary_number(s.fpr) +
+         ", \"auc\": " + summary_number(sb.auc) + ", \"op75\": " + summary_number(sb.op75) +
+         ", \"norm_precision\": " + summary_number(sb.norm_precision20) + "},\n";
     field("success_curve", json_curve(b.success));
     field("precision_curve", json_curve(b.precision));
     field("norm_precision_curve", json_curve(b.norm_precision));
@@ -111,7 +113,7 @@ std::string json_metrics(const BoxMetrics& b, const Trek150Scores& t, const Exit
 
 std::string json_summary_body(const EvalSummary& s, const std::string& ind) {
     std::string o = ind + "\"overall\": {\n";
-    o += json_metrics(s.box, s.trek, s.exot, s.stark, ind + "  ");
+    o += json_metrics(s.box, s.stark_box, s.trek, s.exot, s.stark, ind + "  ");
     o += ind + "  \"sequences\": " + std::to_string(s.sequences.size()) + ",\n";
     o += ind + "  \"exit_sequences\": " + std::to_string(s.exit_sequences) + ",\n";
     o += ind + "  \"fps\": " + summary_number(s.fps()) + "\n";
@@ -119,7 +121,7 @@ std::string json_summary_body(const EvalSummary& s, const std::string& ind) {
     for (size_t i = 0; i < s.sequences.size(); ++i) {
         const SequenceEval& q = s.sequences[i];
         o += (i ? ",\n" : "\n") + ind + "  " + json_string(q.name) + ": {\n";
-        o += json_metrics(q.box, q.trek, q.exot, q.stark, ind + "    ");
+        o += json_metrics(q.box, q.stark_box, q.trek, q.exot, q.stark, ind + "    ");
         o += ind + "    \"exit_threshold\": " + summary_number(q.exit_threshold) + ",\n";
         o += ind + "    \"fps\": " + summary_number(q.seconds > 0 ? static_cast<double>(q.tracked) / q.seconds : NAN) +
              "\n" + ind + "  }";
@@ -140,6 +142,9 @@ SequenceEval evaluate_sequence(const Sequence& seq, const SequenceRun& run, BoxM
     e.exit_threshold = run.fingerprint.settings.exit_threshold;
     try {
         e.box = sequence_box_metrics(run.boxes, seq.ground_truth, mode);
+        e.stark_box = mode == BoxMetricsMode::Standard
+                          ? e.box
+                          : sequence_box_metrics(run.boxes, seq.ground_truth, BoxMetricsMode::UpstreamAllFrames);
         e.trek = trek150_scores(run.boxes, seq.ground_truth);
     } catch (const std::exception& ex) {
         throw std::runtime_error("sequence " + seq.name + ": " + ex.what());
@@ -151,7 +156,8 @@ SequenceEval evaluate_sequence(const Sequence& seq, const SequenceRun& run, BoxM
         ++e.tracked;
         e.seconds += run.seconds[i];
         odin.push_back(run.score_perturbed[i]);
-        conf.push_back(run.conf[i]);
+        // Upstream scores its STARK runs' exit on the decision itself (results_new).
+        conf.push_back(mode == BoxMetricsMode::Standard ? run.conf[i] : run.conf[i] > kStarkConfidenceThreshold ? 1 : 0);
         present.push_back(seq.present(i));
         exot_keeps.push_back(run.exit[i] == 0);
         stark_keeps.push_back(run.conf[i] > kStarkConfidenceThreshold);
@@ -165,11 +171,12 @@ EvalSummary summarize(const std::string& name, std::vector<SequenceEval> sequenc
     EvalSummary s;
     s.name = name;
     s.sequences = std::move(sequences);
-    std::vector<BoxMetrics> boxes;
+    std::vector<BoxMetrics> boxes, stark_boxes;
     std::vector<Trek150Scores> trek;
     std::vector<const ExitRates*> exot, stark;
     for (const SequenceEval& q : s.sequences) {
         boxes.push_back(q.box);
+        stark_boxes.push_back(q.stark_box);
         trek.push_back(q.trek);
         s.frames += q.frames;
         s.tracked += q.tracked;
@@ -180,6 +187,7 @@ EvalSummary summarize(const std::string& name, std::vector<SequenceEval> sequenc
         }
     }
     s.box = average_box_metrics(boxes);
+    s.stark_box = average_box_metrics(stark_boxes);
     s.trek = average_trek150_scores(trek);
     s.exit_sequences = exot.size();
     s.exot = mean_rates(exot);
@@ -202,13 +210,16 @@ std::string format_summary(const EvalSummary& s, bool upstream) {
                   upstream ? " (upstream-compatible computations)" : "");
     o += buf;
     o += "method                    FPR@95%TPR   AUROC     AUC    OP75  P_norm   (percent)\n";
-    auto row = [&](const char* label, const ExitRates& r) {
-        o += std::string(label) + pct(r.fpr95, 10) + pct(r.auroc, 9) + pct(s.box.auc, 8) + pct(s.box.op75, 8) +
-             pct(s.box.norm_precision20, 8) + "\n";
+    auto row = [&](const char* label, const ExitRates& r, const BoxMetrics& b) {
+        o += std::string(label) + pct(r.fpr95, 10) + pct(r.auroc, 9) + pct(b.auc, 8) + pct(b.op75, 8) +
+             pct(b.norm_precision20, 8) + "\n";
     };
-    row("STARK (conf > 0.5)      ", s.stark);
-    row("EXOT (ODIN score)       ", s.exot);
+    row("STARK (conf > 0.5)      ", s.stark, s.stark_box);
+    row("EXOT (ODIN score)       ", s.exot, s.box);
     o += "  (one run: both rows share the boxes; they differ in the presence score and the exit decision)\n";
+    if (upstream)
+        o += "  (upstream's analysis: STARK's box columns over every frame (exclude_invalid_frames=False) and its\n"
+             "   FPR/AUROC on the decision conf > 0.5 (results_new); EXOT's over the visible frames)\n";
     double phi = NAN;
     for (const SequenceEval& q : s.sequences)
         if (std::isfinite(q.exit_threshold)) phi = q.exit_threshold;
