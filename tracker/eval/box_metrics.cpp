@@ -63,8 +63,10 @@ std::vector<double> grid(size_t n, double step) {
     return g;
 }
 
-// Upstream's torch.arange(0.0, 1.05, 0.05) in float64 (torch 1.13): i * 0.05 except at
-// i = 13 and 15, where it lands one ulp higher (0.6500000000000001, 0.7500000000000001).
+// Upstream's torch.arange(0.0, 1.05, 0.05) in float64 (torch 1.13), the grid extract_results
+// compares the IoUs with: i * 0.05 except at i = 13 and 15, where it lands one ulp higher
+// (0.6500000000000001, 0.7500000000000001). print_results rebuilds it in float32, where those
+// are 0.65 and 0.75 again, so its "== 0.75" reads OP75 from the 16th point (kOp75Index).
 std::vector<double> upstream_overlap_thresholds() {
     std::vector<double> g = grid(21, 0.05);
     g[13] = std::nextafter(g[13], 1.0);
