@@ -35,7 +35,8 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$(pwd)/tools/lsan_suppressions.txt:print_suppressions=0}
 export EXOT_SOAK_FRAMES=${EXOT_SOAK_FRAMES:-2000}
 set +e
-exclude=${SAN_EXCLUDE-^(convert_roundtrip|torch_model_parity|train_demo_smoke)$}
+# slurm_eval_array runs the same eval code as test_eval_shards_cli, through Slurm daemons: once, in tools/test.sh.
+exclude=${SAN_EXCLUDE-^(convert_roundtrip|torch_model_parity|train_demo_smoke|slurm_eval_array)$}
 (cd "$build" && ctest --output-on-failure -j1 ${SAN_TESTS:+-R "$SAN_TESTS"} ${exclude:+-E "$exclude"})
 rc=$?
 set -e

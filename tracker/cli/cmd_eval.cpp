@@ -223,8 +223,9 @@ int cmd_eval(int argc, char** argv) {
         json += (sweeping ? std::string(json.empty() ? "" : ",\n") + "  " + "\"" + setting.label + "\": " : "") + j;
     }
     if (c.shard) {
-        std::printf("shard %zu/%zu done; the report: exot eval --merge %s --dataset %s --root %s\n", c.shard->index,
-                    c.shard->count, out.c_str(), benchmark_name(c.bench), root.c_str());
+        std::printf("shard %zu/%zu done; the report: exot eval --merge %s --dataset %s --root %s%s\n", c.shard->index,
+                    c.shard->count, out.c_str(), benchmark_name(c.bench), root.c_str(),
+                    sweeping ? " with the same --sweep" : "");
         return 0;
     }
     if (sweeping) {
