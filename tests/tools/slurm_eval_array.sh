@@ -7,7 +7,8 @@
 #      per-sequence result file is byte-identical;
 #   2. into a fresh folder: shard 1 is cancelled (scancel of that array index) while it tracks
 #      its sequence, the merge job is then cancelled by Slurm (afterok cannot be met); the same
-#      submission again resumes: the merged summary is again that of the single run.
+#      submission again resumes: the merged summary is again that of the single run;
+#   3. the array numbered from 1 (--array=1-4) over the finished folder: task K+1 is shard K.
 # Skipped (exit 77) with a message where Slurm or munge are not installed or not run as root.
 # Usage: slurm_eval_array.sh SOURCE_DIR EXOT_BINARY WORK_DIR
 set -euo pipefail
@@ -212,4 +213,15 @@ for k in 0 2 3; do
 done
 check_same_as_single "$tmp/out2"
 echo "2b. resubmitted: finished shards kept, shard 1 tracked again, the same summary ($(( $(date +%s) - start )) s)"
+
+# --- 3. an array numbered from 1: task K+1 is shard K (eval_array.sbatch subtracts the first index)
+id=$(sbatch --parsable --array=1-4 --output="$tmp/out1/slurm/one-based-%A_%a.log" "$src/tools/slurm/eval_array.sbatch" \
+     "$exot" --weights "$weights" --dataset trek150 --root "$data" --out "$tmp/out1" --no-plots)
+id=${id%%;*}
+wait_gone "$id" 120
+for k in 0 1 2 3; do
+  grep -q "shard $k/4: tracked 0 sequences .*1 reused (--resume)" "$tmp/out1/slurm/one-based-${id}_$((k + 1)).log" \
+    || fail "task $((k + 1)) of --array=1-4 was not shard $k/4 with its finished sequence"
+done
+echo "3. --array=1-4: task K+1 ran shard K/4 ($(( $(date +%s) - start )) s)"
 echo "PASS"
