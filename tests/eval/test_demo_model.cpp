@@ -45,3 +45,22 @@ TEST_CASE("demo model: tracks the plate and flags its exit on a held-out sequenc
     CHECK(ev.box.auc >= kAucFloor);
     CHECK(ev.exot.auroc >= kExitAurocFloor);
 }
+
+// Upstream's analysis of the same run on all of data/demo: EXOT's row over the visible frames
+// (exclude_invalid_frames=True), STARK's over every frame (False, as upstream's STARK
+// analysis): AUC 66.17% against 48.05% when the model was committed (README, Evaluation).
+TEST_CASE("demo model, upstream-compatible: the STARK row's box columns count every frame") {
+    TrackingLoop tracker(ExotWeights::load(kModel), TrackerOptions{});
+    std::vector<SequenceEval> up;
+    for (const Sequence& seq : read_trek150(EXOT_SOURCE_DIR "/data/demo")) {
+        const SequenceRun run = run_sequence(tracker, seq);
+        up.push_back(evaluate_sequence(seq, run, BoxMetricsMode::Upstream));
+        // Per sequence: the same boxes, the curves divided by all frames instead of the visible ones.
+        const SequenceEval& e = up.back();
+        CHECK(e.stark_box.auc == doctest::Approx(e.box.auc * double(e.box.visible) / double(e.frames)).epsilon(1e-12));
+    }
+    const EvalSummary s = summarize("", up);
+    MESSAGE("upstream-compatible AUC: EXOT row " << s.box.auc << ", STARK row " << s.stark_box.auc);
+    CHECK(s.box.auc >= kAucFloor);
+    CHECK(s.stark_box.auc < s.box.auc - 0.1);  // 176 of 600 frames absent
+}
