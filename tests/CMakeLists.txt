@@ -114,3 +114,12 @@ set_tests_properties(trax_session PROPERTIES TIMEOUT 300)
 # Every option a command's parser accepts is explained in its --help; exot --help and --version.
 add_test(NAME cli_help
   COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_help.py ${CMAKE_SOURCE_DIR} $<TARGET_FILE:exot> ${PROJECT_VERSION})
+
+# A sharded evaluation on a real Slurm (tools/slurm/): a one-node cluster started and stopped by
+# the test (Debian's slurm-wlm and munge; skipped with a message without them or without root):
+# 4 shards and the merge over data/demo against a single-process run, and a shard cancelled
+# mid-sequence, then resubmitted. About a minute; run alone (it starts daemons and fills both cores).
+add_test(NAME slurm_eval_array
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/slurm_eval_array.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:exot>
+          ${EXOT_TESTDATA})
+set_tests_properties(slurm_eval_array PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)

@@ -22,6 +22,7 @@ DEVELOPMENT=(
   clang libclang-rt-14-dev llvm              # tools/run_fuzzers.sh: libFuzzer, sanitizer runtimes, llvm-symbolizer
   python3-opencv python3-pil                 # tools/train_demo.py, tools/demo_scenes.py: drawing, crops, JPEG
   python3-skimage mate-backgrounds           # photographs for the generated belt scenes
+  slurm-wlm munge                            # the slurm_eval_array test: a one-node Slurm cluster
 )
 runtime=0 list=0
 for arg in "$@"; do

@@ -63,8 +63,10 @@ std::vector<double> grid(size_t n, double step) {
     return g;
 }
 
-// Upstream's torch.arange(0.0, 1.05, 0.05) in float64 (torch 1.13): i * 0.05 except at
-// i = 13 and 15, where it lands one ulp higher (0.6500000000000001, 0.7500000000000001).
+// Upstream's torch.arange(0.0, 1.05, 0.05) in float64 (torch 1.13), the grid extract_results
+// compares the IoUs with: i * 0.05 except at i = 13 and 15, where it lands one ulp higher
+// (0.6500000000000001, 0.7500000000000001). print_results rebuilds it in float32, where those
+// are 0.65 and 0.75 again, so its "== 0.75" reads OP75 from the 16th point (kOp75Index).
 std::vector<double> upstream_overlap_thresholds() {
     std::vector<double> g = grid(21, 0.05);
     g[13] = std::nextafter(g[13], 1.0);
@@ -141,7 +143,7 @@ std::vector<double> normalized_center_thresholds() { return grid(51, 0.01); }
 
 BoxMetrics sequence_box_metrics(const std::vector<Box>& pred_in, const std::vector<Box>& gt, BoxMetricsMode mode) {
     check_sizes(pred_in, gt, "sequence_box_metrics");
-    const bool upstream = mode == BoxMetricsMode::Upstream;
+    const bool upstream = mode != BoxMetricsMode::Standard;
     std::vector<Box> pred = pred_in;
     if (upstream) {
         for (Box& b : pred) b = Box{std::trunc(b.x), std::trunc(b.y), std::trunc(b.w), std::trunc(b.h)};
@@ -168,10 +170,11 @@ BoxMetrics sequence_box_metrics(const std::vector<Box>& pred_in, const std::vect
     m.visible = ious.size();
     // Upstream sets the centre errors of absent frames to -1: a hit at every threshold.
     const size_t absent_hits = upstream ? absent : 0;
-    m.success = curve(ious, upstream ? upstream_overlap_thresholds() : overlap_thresholds(), 0, m.visible, above);
-    m.precision = curve(errors, center_thresholds(), absent_hits, m.visible, at_most);
+    const size_t n = mode == BoxMetricsMode::UpstreamAllFrames && m.visible ? m.frames : m.visible;
+    m.success = curve(ious, upstream ? upstream_overlap_thresholds() : overlap_thresholds(), 0, n, above);
+    m.precision = curve(errors, center_thresholds(), absent_hits, n, at_most);
     m.norm_precision = curve(norm_errors, upstream ? upstream_normalized_thresholds() : normalized_center_thresholds(),
-                             absent_hits, m.visible, at_most);
+                             absent_hits, n, at_most);
     finish(m);
     return m;
 }
