@@ -6,8 +6,10 @@
 //   exot::api::Tracker tracker(model);
 //   tracker.init(frame, {x, y, w, h});                        // the target in the first frame
 //   for (each new frame) {
-//       exot::api::TrackOutput out = tracker.track(frame);
-//       if (out.exit) stop_following(); else steer(out.center_offset_x, out.center_offset_y);
+//       exot::api::TrackOutput out = tracker.track(frame, capture_time_s);
+//       if (out.state == exot::api::TrackState::Tracking) steer(out.center_offset_x, out.center_offset_y);
+//       else if (out.state == exot::api::TrackState::Exited) stop_following();   // wait for return_event
+//       // Held: the box is where the target was last seen; neither steer on it nor stop yet
 //   }
 //
 // Errors are exceptions with a one-line message: std::invalid_argument for bad arguments
@@ -41,18 +43,51 @@ struct FrameView {
     PixelFormat format = PixelFormat::RGB8;
 };
 
+// What a frame's box is (TrackOutput.state):
+enum class TrackState {
+    Tracking,  // the box is this frame's measurement of the target
+    Held,      // the frame scored below the exit threshold (or the network gave NaN/Inf) while the
+               // exit flag is down: the box is where the target was last seen, not a measurement
+    Exited     // the exit flag is up: the target has left the view; the box is the last-seen place
+};
+const char* track_state_name(TrackState state);  // "tracking", "held", "exited"
+
 struct TrackOutput {
     int frame = 0;  // 1 for the first frame after init(), then 2, 3, ...
-    Box box;        // the target in frame pixels
+    TrackState state = TrackState::Tracking;
+    int frames_since_measured = 0;  // 0 when state == Tracking, else frames since the last Tracking frame
+    bool exit_event = false;        // the exit flag went up on this frame
+    bool return_event = false;      // the exit flag went down on this frame: the target is back
+    Box box;        // the target in frame pixels (the last-seen place unless state == Tracking)
     float conf = 0;             // template-update confidence in [0, 1]
     float score = 0;            // out-of-distribution score of the frame (higher = target present)
     float score_perturbed = 0;  // the same after the ODIN input perturbation
     float score_avg = 0;        // moving average of score_perturbed: what the exit decision uses
     bool exit = false;          // the tracker says the target has left the view
     bool non_finite = false;    // the network produced NaN/Inf: no measurement, box = previous box
-    double ms = 0;              // wall time of this call
-    // Box centre minus image centre, in pixels (+x right, +y down).
+    int width = 0, height = 0;  // the frame's size
+    // Times: t_capture as passed to track() (NaN when not given); t_done when the result was
+    // ready, in steady_clock seconds (CLOCK_MONOTONIC on Linux, the clock V4L2 stamps buffers
+    // with) and as Unix time (system_clock seconds since 1970).
+    double t_capture = std::numeric_limits<double>::quiet_NaN();
+    double t_done = 0, t_done_wall = 0;
+    double ms = 0;              // wall time of this call (the copy of the frame included)
+    double ms_network = 0;      // of which: the tracker's step (crop, network, scores)
+    // Box centre minus image centre, in pixels (+x right, +y down); NaN unless state == Tracking.
     double center_offset_x = 0, center_offset_y = 0;
+    // With Options.camera set: the box centre's offset from the optical axis in metres, camera
+    // frame (x right, y down), X = (u - cx) Z / fx, Y = (v - cy) Z / fy with Z = depth_m, or
+    // X = (u - cx) / (1000 px_per_mm), Y = (v - cy) / (1000 px_per_mm); (u, v) the box centre.
+    // NaN unless state == Tracking; has_offset_m says whether a camera was given.
+    bool has_offset_m = false;
+    double offset_m_x = std::numeric_limits<double>::quiet_NaN(), offset_m_y = std::numeric_limits<double>::quiet_NaN();
+};
+
+// A pinhole camera looking at a plane at a known distance, for TrackOutput.offset_m_*.
+struct CameraModel {
+    double fx = 0, fy = 0, cx = 0, cy = 0;  // intrinsics in pixels; fx = 0: no camera model
+    double depth_m = 0;    // the plane's distance along the optical axis, metres; or
+    double px_per_mm = 0;  // the plane's scale in pixels per millimetre (exactly one of the two > 0)
 };
 
 struct Options {
@@ -60,6 +95,12 @@ struct Options {
     int exit_window = -1;  // frames in the moving average; < 1: the file's value
     double exit_threshold = std::numeric_limits<double>::quiet_NaN();  // NaN: the file's value
     bool odin = true;  // false: skip the perturbation (faster; score_perturbed = score)
+    int exit_hold = -1;  // hold the search state where the target was last seen: 0 off, 1 on, < 0 the file's
+    // Hysteresis of the exit flag: it goes up after exit_frames_on consecutive frames whose
+    // moving average is below the threshold and down after exit_frames_off at or above it
+    // (1 and 1: frame by frame). Below 1: std::invalid_argument.
+    int exit_frames_on = 1, exit_frames_off = 1;
+    CameraModel camera;  // fx > 0: fill TrackOutput.offset_m_* (a bad model: std::invalid_argument)
     // Threads of this Tracker's network: n in 1..256 gives the Tracker a pool of its own (the
     // calling thread plus n - 1 workers; 1 = everything on the calling thread); 0 = the process
     // pool of set_num_threads. Negative or above 256: std::invalid_argument.
@@ -125,8 +166,11 @@ public:
     // Starts (or restarts) on `frame` with the target at `box`. Throws std::invalid_argument
     // for a bad frame or a box that is empty, not finite, or outside the frame.
     void init(const FrameView& frame, const Box& box);
-    // The target in the next frame. Throws std::runtime_error before init().
+    // The target in the next frame, which must have the init() frame's size (another size:
+    // std::invalid_argument; init() again to change it). `capture_time` (any clock, seconds) is
+    // returned in TrackOutput.t_capture. Throws std::runtime_error before init().
     TrackOutput track(const FrameView& frame);
+    TrackOutput track(const FrameView& frame, double capture_time);
 
     bool initialized() const;
     double epsilon() const;         // the values in effect (options or the model's defaults)

@@ -395,7 +395,7 @@ TEST_CASE("frames: a file that is neither a folder nor a video") {
     expect_failure(track_args(tiny_weights_path(), tiny_weights_path()), 1, "tiny.exot: ");
 }
 
-TEST_CASE("frames: size changing mid-sequence is accepted, the box stays inside each frame") {
+TEST_CASE("frames: a size change mid-sequence is an error naming both sizes, or skipped with --skip-bad-frames") {
     const std::string d = scratch.fresh("resized");
     const int sizes[][2] = {{320, 240}, {320, 240}, {200, 300}, {40, 30}, {640, 480}, {12, 11}, {1, 1}, {320, 240}};
     const int n = int(sizeof sizes / sizeof sizes[0]);
@@ -408,28 +408,23 @@ TEST_CASE("frames: size changing mid-sequence is accepted, the box stays inside 
                 std::memcpy(&px[(size_t(y) * W + x) * 3], src.row(y * src.height / H) + (x * src.width / W) * 3, 3);
         write_png(frame_name(d, i), W, H, 3, px);
     }
-    const auto rows = track_ok(d, "resized.tsv");
-    REQUIRE(rows.size() == size_t(n));
-    for (int i = 1; i < n; ++i) {
-        const double x = std::stod(rows[i][1]), y = std::stod(rows[i][2]);
-        const double bw = std::stod(rows[i][3]), bh = std::stod(rows[i][4]);
-        const double W = sizes[i][0], H = sizes[i][1];
-        INFO("frame " << i << ": " << x << "," << y << "," << bw << "," << bh << " in " << W << "x" << H);
-        REQUIRE(std::isfinite(x + y + bw + bh));
-        CHECK(bw >= 10);
-        CHECK(bh >= 10);
-        // clip_box: x in [0, W - 10], x + w <= W (frames narrower than the 10 px margin excepted).
-        if (W >= 10) {
-            CHECK(x >= 0);
-            CHECK(x <= W - 10);
-            CHECK(x + bw <= W + 1e-9);
-        }
-        if (H >= 10) {
-            CHECK(y >= 0);
-            CHECK(y <= H - 10);
-            CHECK(y + bh <= H + 1e-9);
-        }
-    }
+    // Strict (a folder's default): the run stops at the first frame of another size, rows so far kept.
+    expect_failure(track_args(tiny_weights_path(), d), 1,
+                   "frame_0002.png: frame is 200x300, the tracker was initialised on a 320x240 frame");
+    CHECK(read_results(scratch.path() + "/results.tsv").size() == 2);
+    // --skip-bad-frames: each such frame is reported and skipped; the 320x240 ones are tracked.
+    const std::string out = scratch.path() + "/resized.tsv";
+    const Outcome o = run_exot("track --weights " + quoted(tiny_weights_path()) + " --frames " + quoted(d) +
+                               " --init 32,102,56,56 --threads 1 --quiet --skip-bad-frames --out " + quoted(out));
+    INFO("stderr: " << o.err);
+    REQUIRE(o.code == 0);
+    CHECK(contains(o.err, "skipped a frame: frame_0003.png: frame is 40x30, the tracker was initialised on a 320x240 frame"));
+    size_t skipped = 0;
+    for (size_t p = o.err.find("skipped a frame"); p != std::string::npos; p = o.err.find("skipped a frame", p + 1)) ++skipped;
+    CHECK(skipped == 5);
+    const auto rows = read_results(out);
+    REQUIRE(rows.size() == 3);
+    CHECK(rows[2][0] == "2");  // the tracker's frame count: frame_0007.png was its second tracked frame
 }
 
 TEST_CASE("frames: grayscale, RGBA, 16-bit, JPEG and BMP work") {

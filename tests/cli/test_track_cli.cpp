@@ -53,6 +53,14 @@ std::vector<std::string> lines(const std::string& s) {
     return v;
 }
 
+// The frame records of --jsonl output (event records have an "event" key).
+std::vector<std::string> frame_lines(const std::string& s) {
+    std::vector<std::string> v;
+    for (const std::string& l : lines(s))
+        if (l.find("\"event\"") == std::string::npos) v.push_back(l);
+    return v;
+}
+
 }  // namespace
 
 TEST_CASE("--jsonl prints only JSON lines, one per frame, matching results.tsv") {
@@ -63,8 +71,9 @@ TEST_CASE("--jsonl prints only JSON lines, one per frame, matching results.tsv")
         track_cmd("--frames " + quoted(demo_clip_dir()) + " --max-frames 12 --jsonl --out " + quoted(tsv)), &out, &err);
     INFO(err);
     REQUIRE(rc == 0);
-    const std::vector<std::string> js = lines(out);
+    const std::vector<std::string> js = frame_lines(out);
     REQUIRE(js.size() == 12);
+    CHECK(contains(lines(out).back(), "{\"event\":\"end\",\"reason\":\"max-frames\",\"frames\":12,"));
     for (const auto& l : js) {
         REQUIRE(l.front() == '{');
         REQUIRE(l.back() == '}');
@@ -78,9 +87,11 @@ TEST_CASE("--jsonl prints only JSON lines, one per frame, matching results.tsv")
 rows = [l.rstrip('\n').split('\t') for l in open(sys.argv[2])]
 head, rows = rows[0], rows[1:]
 objs = [json.loads(l) for l in open(sys.argv[1])]
-assert len(objs) == len(rows), (len(objs), len(rows))
-keys = {'frame', 'name', 'box', 'conf', 'score', 'score_perturbed', 'score_avg', 'exit', 'non_finite', 'ms',
+keys = {'frame', 'name', 'state', 'frames_since_measured', 'box', 'conf', 'score', 'score_perturbed', 'score_avg',
+        'exit', 'non_finite', 'width', 'height', 't_capture', 't_done', 't_done_wall', 'ms', 'ms_read', 'ms_network',
         'center_offset_x', 'center_offset_y'}
+objs = [o for o in objs if 'event' not in o]
+assert len(objs) == len(rows), (len(objs), len(rows))
 for i, (o, r) in enumerate(zip(objs, rows)):
     assert set(o) == keys, set(o) ^ keys
     t = dict(zip(head, r))
@@ -89,11 +100,21 @@ for i, (o, r) in enumerate(zip(objs, rows)):
     for k in 'xywh':
         assert o['box'][k] == float(t[k]), (i, k)
     for k in ('conf', 'score', 'score_perturbed', 'score_avg'):
-        assert o[k] == float(t[k]), (i, k)
+        if i == 0:
+            assert o[k] is None and t[k] == 'nan', (k, o[k], t[k])  # the init frame is not scored
+        else:
+            assert o[k] == float(t[k]), (i, k)
     assert o['exit'] == (t['exit'] == '1')
+    assert o['state'] == t['state'] and o['frames_since_measured'] == int(t['frames_since_measured'])
+    assert (o['width'], o['height']) == (320, 240)
+    assert o['t_capture'] <= o['t_done'] and o['t_done_wall'] > 1.7e9
+    assert abs(o['ms'] - (o['ms_read'] + o['ms_network'])) < 0.01 + 0.01 * o['ms']
     b = o['box']
-    assert abs(o['center_offset_x'] - (b['x'] + b['w'] / 2 - 160)) < 1e-9
-    assert abs(o['center_offset_y'] - (b['y'] + b['h'] / 2 - 120)) < 1e-9
+    if o['state'] == 'tracking':
+        assert abs(o['center_offset_x'] - (b['x'] + b['w'] / 2 - 160)) < 1e-9
+        assert abs(o['center_offset_y'] - (b['y'] + b['h'] / 2 - 120)) < 1e-9
+    else:
+        assert o['center_offset_x'] is None and o['center_offset_y'] is None
 print('ok', len(objs))
 )";
     fs::create_directories(scratch.path());
@@ -160,8 +181,8 @@ TEST_CASE("a video file as input, and --visualize to a video") {
         &err);
     INFO(err);
     REQUIRE(rc == 0);
-    CHECK(lines(out).size() == 8);
-    CHECK(contains(lines(out)[3], "\"name\":\"clip.avi#3\""));
+    CHECK(frame_lines(out).size() == 8);
+    CHECK(contains(frame_lines(out)[3], "\"name\":\"clip.avi#3\""));
     CHECK(contains(err, "source: video"));
     cv::VideoCapture cap(annotated, cv::CAP_FFMPEG);
     REQUIRE(cap.isOpened());
@@ -201,12 +222,15 @@ TEST_CASE("clear errors: empty folder, missing camera, bad usage") {
     std::string out, err;
     CHECK(run_split(track_cmd("--frames " + quoted(empty) + " --init 1,1,5,5 --jsonl"), &out, &err) == 1);
     CHECK(contains(err, "no PNG or JPEG frames"));
-    CHECK(out.empty());
+    // The --jsonl reader learns why the stream ended: one error record.
+    CHECK(lines(out).size() == 1);
+    CHECK(contains(out, "{\"event\":\"error\",\"message\":"));
+    CHECK(contains(out, "no PNG or JPEG frames"));
 
     CHECK(run_split(track_cmd("--camera 97 --init 1,1,5,5 --jsonl"), &out, &err) == 1);
     CHECK(contains(err, "camera 97"));
     CHECK(contains(err, "/dev/video97"));
-    CHECK(out.empty());
+    CHECK(contains(out, "{\"event\":\"error\""));
 
     CHECK(run_split(track_cmd("--frames " + quoted(demo_clip_dir())), &out, &err) == 2);
     CHECK(contains(err, "nothing to write"));
@@ -229,11 +253,11 @@ TEST_CASE("--precision: bf16 never falls back silently; a bad value is a usage e
                         track_cmd("--frames " + quoted(demo_clip_dir()) + " --jsonl --max-frames 2 --precision bf16"),
                     &out, &err) == 1);
     CHECK(contains(err, "precision bf16 needs"));
-    CHECK(out.empty());
+    CHECK(contains(out, "{\"event\":\"error\""));
     if (exot::bf16_available()) {
         CHECK(run_split(track_cmd("--frames " + quoted(demo_clip_dir()) + " --jsonl --max-frames 3 --precision bf16"),
                         &out, &err) == 0);
-        CHECK(lines(out).size() == 3);
+        CHECK(frame_lines(out).size() == 3);
         CHECK(contains(err, "bf16"));
     } else {
         MESSAGE("skipped the bf16 run: this CPU has no AVX512_BF16");

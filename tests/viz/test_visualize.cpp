@@ -28,6 +28,7 @@ namespace fs = std::filesystem;
 namespace {
 
 const exot_test::ScratchDir scratch("visualize");
+using exot_test::contains;
 
 exot::Image blank(int w, int h, uint8_t v = 0) {
     exot::Image im;
@@ -166,18 +167,37 @@ TEST_CASE("the exit plot draws the score line, threshold, exit and ground-truth 
     CHECK_THROWS_AS(exot::render_exit_plot(empty, 50, 50), std::invalid_argument);
 }
 
-TEST_CASE("annotated frames: green box while in view, red on exit") {
+TEST_CASE("annotated frames: solid green box while measured, dashed 'last seen' when held or exited") {
     exot::FrameResult r;
     r.frame = 5;
     r.box = exot::Box{40, 30, 50, 40};
     exot::Image im = blank(160, 120, 90);
     exot::annotate_frame(im, r, nullptr);
     CHECK(is(im, 40, 50, exot::Rgb{40, 220, 60}));
+    CHECK(is(im, 40, 52, exot::Rgb{40, 220, 60}));  // solid
     r.exit = true;
+    r.state = exot::TrackState::Exited;
     exot::Image ex = blank(160, 120, 90);
     const exot::Box truth{60, 50, 20, 20};
-    exot::annotate_frame(ex, r, &truth);
-    CHECK(is(ex, 40, 50, exot::Rgb{235, 40, 40}));
+    exot::annotate_frame(ex, r, &truth, -1.5);
+    // Dashes of 4 px from the corner: rows 30-33, 38-41, 46-49 drawn, 50-53 not.
+    CHECK(is(ex, 40, 46, exot::Rgb{235, 40, 40}));
+    CHECK(is(ex, 40, 51, exot::Rgb{90, 90, 90}));
+    // "LAST SEEN" on a black panel just below the box.
+    CHECK(is(ex, 40, 71, exot::Rgb{0, 0, 0}));
+    exot::Image held = blank(160, 120, 90);
+    r.exit = false;
+    r.state = exot::TrackState::Held;
+    exot::annotate_frame(held, r, nullptr, -1.5);
+    CHECK(is(held, 40, 46, exot::Rgb{255, 150, 20}));
+    CHECK(is(held, 40, 51, exot::Rgb{90, 90, 90}));
+    // The threshold is in the panel: the line is longer with it than without.
+    exot::Image no_phi = blank(160, 120, 90), with_phi = blank(160, 120, 90);
+    exot::annotate_frame(no_phi, r, nullptr);
+    exot::annotate_frame(with_phi, r, nullptr, -1.5);
+    CHECK(no_phi.rgb != with_phi.rgb);
+    r.exit = true;
+    r.state = exot::TrackState::Exited;
     CHECK(is(ex, 60, 60, exot::Rgb{250, 220, 40}));
     CHECK(is(ex, 60, 60, exot::Rgb{250, 220, 40}));
     // The score panel at the top left.
@@ -255,11 +275,69 @@ TEST_CASE("JSON lines: fields, centre offset, null for non-finite, escaped names
     r.score = NAN;
     r.score_perturbed = 1.25f;
     r.score_avg = 0.75f;
-    r.exit = true;
+    r.width = 100;
+    r.height = 50;
     r.ms = 12.3456;
-    const std::string s = exot::format_json_line(r, 100, 50, "a\"b\\c\n.png");
+    exot::FrameRecordContext ctx;
+    ctx.t_capture = 100.5;
+    ctx.t_done = 100.625;
+    ctx.t_done_wall = 1766370000.25;
+    ctx.ms_read = 2.5;
+    ctx.ms_total = 14.8456;
+    const std::string s = exot::format_json_line(r, "a\"b\\c\n.png", ctx);
     CHECK(s ==
-          "{\"frame\":7,\"name\":\"a\\\"b\\\\c\\u000a.png\",\"box\":{\"x\":10,\"y\":20,\"w\":30,\"h\":40},"
-          "\"conf\":0.5,\"score\":null,\"score_perturbed\":1.25,\"score_avg\":0.75,\"exit\":true,"
-          "\"non_finite\":false,\"ms\":12.346,\"center_offset_x\":-25,\"center_offset_y\":15}");
+          "{\"frame\":7,\"name\":\"a\\\"b\\\\c\\u000a.png\",\"state\":\"tracking\",\"frames_since_measured\":0,"
+          "\"box\":{\"x\":10,\"y\":20,\"w\":30,\"h\":40},"
+          "\"conf\":0.5,\"score\":null,\"score_perturbed\":1.25,\"score_avg\":0.75,\"exit\":false,"
+          "\"non_finite\":false,\"width\":100,\"height\":50,\"t_capture\":100.500000,\"t_done\":100.625000,"
+          "\"t_done_wall\":1766370000.250000,\"ms\":14.846,\"ms_read\":2.5,\"ms_network\":12.346,"
+          "\"center_offset_x\":-25,\"center_offset_y\":15}");
+}
+
+TEST_CASE("JSON lines: no offsets unless measured, metric offset, init frame scores null, shortest digits") {
+    exot::FrameResult r;
+    r.frame = 3;
+    r.box = exot::Box{89.1, 20, 30, 40};
+    r.width = 200;
+    r.height = 100;
+    exot::MetricCamera cam;
+    cam.fx = 500, cam.fy = 400, cam.cx = 100, cam.cy = 50, cam.depth_m = 0.5;
+    exot::FrameRecordContext ctx;
+    ctx.camera = &cam;
+    const std::string tracking = exot::format_json_line(r, "f", ctx);
+    CHECK(contains(tracking, "\"x\":89.1,"));  // not 89.099999999999994
+    // centre (104.1, 40): X = 4.1 * 0.5 / 500, Y = -10 * 0.5 / 400
+    CHECK(contains(tracking, "\"center_offset_x\":4.099999999999994"));  // 104.1 - 100 in doubles
+    CHECK(contains(tracking, "\"offset_m\":{\"x\":0.004099999999999994,\"y\":-0.0125}"));
+    r.state = exot::TrackState::Held;
+    r.frames_since_measured = 2;
+    const std::string held = exot::format_json_line(r, "f", ctx);
+    CHECK(contains(held, "\"state\":\"held\",\"frames_since_measured\":2"));
+    CHECK(contains(held, "\"center_offset_x\":null,\"center_offset_y\":null,\"offset_m\":null}"));
+    r.state = exot::TrackState::Exited;
+    r.exit = true;
+    CHECK(contains(exot::format_json_line(r, "f", ctx), "\"state\":\"exited\""));
+    exot::FrameResult init;
+    init.conf = 1;
+    init.width = 200;
+    init.height = 100;
+    const std::string i = exot::format_json_line(init, "f0", exot::FrameRecordContext{});
+    CHECK(contains(i, "\"conf\":null,\"score\":null,\"score_perturbed\":null,\"score_avg\":null"));
+    CHECK(contains(i, "\"t_capture\":null"));
+    CHECK_FALSE(contains(i, "offset_m"));  // no camera model
+}
+
+TEST_CASE("JSON events: exit and return edges, end and error records") {
+    exot::FrameResult r;
+    r.frame = 5;
+    CHECK(exot::format_edge_event(r, "f", {}).empty());
+    r.exit_event = true;
+    r.score_avg = -2.5f;
+    CHECK(exot::format_edge_event(r, "f5", {}) ==
+          "{\"event\":\"exit\",\"frame\":5,\"name\":\"f5\",\"t_capture\":null,\"score_avg\":-2.5}");
+    r.exit_event = false;
+    r.return_event = true;
+    CHECK(contains(exot::format_edge_event(r, "f5", {}), "{\"event\":\"return\",\"frame\":5"));
+    CHECK(exot::format_event("error", "bad \"x\"") == "{\"event\":\"error\",\"message\":\"bad \\\"x\\\"\"}");
+    CHECK(exot::format_event("end", "", "\"frames\":3") == "{\"event\":\"end\",\"frames\":3}");
 }

@@ -4,10 +4,13 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "engine/thread_pool.h"
 #include "tracker/model/exot_network.h"
+#include "tracker/core/clock.h"
+#include "tracker/core/metric_offset.h"
 #include "tracker/core/tracking_loop.h"
 #include "tracker/io/image_codec.h"
 
@@ -90,7 +93,17 @@ std::string Model::describe() const {
            precision_name(impl_->weights->precision);
 }
 
+const char* track_state_name(TrackState state) {
+    switch (state) {
+        case TrackState::Tracking: return "tracking";
+        case TrackState::Held: return "held";
+        case TrackState::Exited: return "exited";
+    }
+    return "?";
+}
+
 struct Tracker::Impl {
+    MetricCamera camera;
     std::shared_ptr<const Model> model;    // keeps the packed weights alive; shared, never copied
     std::unique_ptr<ThreadPool> own_pool;  // Options.threads > 0; null: the process pool
     TrackingLoop tracker;                   // this Tracker's state, graph buffers and arena
@@ -121,13 +134,29 @@ Tracker::Tracker(std::shared_ptr<const Model> model, const Options& options) {
         throw std::invalid_argument("exot::api::Tracker: Options.threads must be in 0.." + std::to_string(kMaxThreads) +
                                     " (0 = the process setting of set_num_threads; got " +
                                     std::to_string(options.threads) + ")");
+    if (options.exit_frames_on < 1 || options.exit_frames_off < 1)
+        throw std::invalid_argument("exot::api::Tracker: exit_frames_on and exit_frames_off must be >= 1");
+    MetricCamera camera;
+    if (options.camera.fx != 0 || options.camera.fy != 0 || options.camera.depth_m != 0 || options.camera.px_per_mm != 0) {
+        camera = MetricCamera{options.camera.fx, options.camera.fy,      options.camera.cx,
+                              options.camera.cy, options.camera.depth_m, options.camera.px_per_mm};
+        try {
+            check_metric_camera(camera);
+        } catch (const std::invalid_argument& e) {
+            throw std::invalid_argument(std::string("exot::api::Tracker: camera: ") + e.what());
+        }
+    }
     TrackerOptions o;
+    o.exit_hold = options.exit_hold < 0 ? -1 : options.exit_hold > 0 ? 1 : 0;
+    o.exit_frames_on = options.exit_frames_on;
+    o.exit_frames_off = options.exit_frames_off;
     o.epsilon = options.epsilon;
     o.exit_window = options.exit_window;
     o.exit_threshold = options.exit_threshold;
     o.odin = options.odin;
     std::shared_ptr<const ExotWeights> weights = model->impl_->weights;
     impl_ = std::make_unique<Impl>(std::move(model), std::move(weights), o, options.threads);
+    impl_->camera = camera;
 }
 
 Tracker::~Tracker() = default;
@@ -144,14 +173,31 @@ void Tracker::init(const FrameView& frame, const Box& box) {
     }
 }
 
-TrackOutput Tracker::track(const FrameView& frame) {
+TrackOutput Tracker::track(const FrameView& frame) { return track(frame, std::numeric_limits<double>::quiet_NaN()); }
+
+TrackOutput Tracker::track(const FrameView& frame, double capture_time) {
     if (!impl_) throw std::runtime_error("exot::api::Tracker::track: the tracker was moved from");
     if (!impl_->tracker.initialized()) throw std::runtime_error("exot::api::Tracker::track: call init() first");
     const auto t0 = std::chrono::steady_clock::now();
     const exot::Image im = to_image(frame, "exot::api::Tracker::track");
-    const FrameResult r = impl_->on_own_pool([&] { return impl_->tracker.track(im); });
+    FrameResult r;
+    try {
+        r = impl_->on_own_pool([&] { return impl_->tracker.track(im); });
+    } catch (const std::invalid_argument& e) {
+        throw std::invalid_argument(std::string("exot::api::Tracker::track: ") + e.what());
+    }
     TrackOutput out;
     out.frame = r.frame;
+    out.state = r.state == exot::TrackState::Tracking ? TrackState::Tracking
+                : r.state == exot::TrackState::Held   ? TrackState::Held
+                                                      : TrackState::Exited;
+    out.frames_since_measured = r.frames_since_measured;
+    out.exit_event = r.exit_event;
+    out.return_event = r.return_event;
+    out.width = r.width;
+    out.height = r.height;
+    out.t_capture = capture_time;
+    out.ms_network = r.ms;
     out.box = Box{r.box.x, r.box.y, r.box.w, r.box.h};
     out.conf = r.conf;
     out.score = r.score;
@@ -159,8 +205,17 @@ TrackOutput Tracker::track(const FrameView& frame) {
     out.score_avg = r.score_avg;
     out.exit = r.exit;
     out.non_finite = r.non_finite;
-    center_offset(r.box, im.width, im.height, &out.center_offset_x, &out.center_offset_y);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    if (r.measured()) {
+        center_offset(r.box, im.width, im.height, &out.center_offset_x, &out.center_offset_y);
+    } else {
+        out.center_offset_x = out.center_offset_y = nan;
+    }
+    out.has_offset_m = impl_->camera.enabled();
+    if (out.has_offset_m && r.measured()) metric_offset(r.box, impl_->camera, &out.offset_m_x, &out.offset_m_y);
     out.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    out.t_done = monotonic_seconds();
+    out.t_done_wall = wall_seconds();
     return out;
 }
 

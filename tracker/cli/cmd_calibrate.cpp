@@ -24,9 +24,9 @@ const char* kCalibrateUsage =
     "Each DIR is a sequence folder (frames in DIR/img/ or DIR itself, one x,y,w,h line per frame in\n"
     "groundtruth_rect.txt or groundtruth.txt; w or h <= 0, -1,-1,-1,-1 or NaN = target absent) or a\n"
     "TREK-150 root holding such folders (one level of grouping allowed). Every sequence is tracked from\n"
-    "its first visible ground-truth box. --exit-hold 1 tracks with the hold of the search state\n"
-    "(exit_hold), which compares with the file's exit_threshold: calibrate without it first (the\n"
-    "default), convert with that threshold, then calibrate again with it.\n"
+    "its first visible ground-truth box, with the tracker settings track and eval use: the weights\n"
+    "file's exit_hold (the hold of the search state on frames scored below its exit_threshold)\n"
+    "unless --exit-hold 0|1 overrides it; the options file records the value.\n"
     "\n"
     "1. epsilon: for each value of --epsilons (default 0.0025,0.005,0.01,0.02,0.04,0.08) the mean of\n"
     "   S(x_hat) over the visible frames of each sequence, averaged over sequences; epsilon* = the\n"
@@ -71,9 +71,9 @@ int cmd_calibrate(int argc, char** argv) {
     }
     const bool halve = a.flag("halve");
     const int window_opt = a.integer("exit-window", -1, 1, 1 << 20);
-    // With the hold on, tracking depends on the file's exit_threshold, the value being chosen:
-    // calibrate with --exit-hold 0 first, write that threshold, then again with the hold.
-    const int hold = a.integer("exit-hold", 0, 0, 1);
+    // The same tracker as track and eval: the file's exit_hold unless overridden (with the hold
+    // on, the frames tracked depend on the file's exit_threshold, which the hold compares with).
+    const int hold_opt = a.integer("exit-hold", -1, 0, 1);
     set_num_threads(a.integer("threads", default_threads(), 1, 256));
 
     std::vector<Sequence> seqs;
@@ -81,6 +81,7 @@ int cmd_calibrate(int argc, char** argv) {
         for (Sequence& s : read_dataset(d)) seqs.push_back(std::move(s));
     const auto weights = ExotWeights::load(weights_path);
     const int window = window_opt >= 1 ? window_opt : weights->cfg.exit_window;
+    const int hold = hold_opt >= 0 ? hold_opt : (weights->cfg.exit_hold ? 1 : 0);
 
     EpsilonPasses passes(weights, weights_path, seqs, window, hold);
     const PassFrameCounts counts = count_pass_frames(passes.at(grid[0]));
@@ -92,6 +93,8 @@ int cmd_calibrate(int argc, char** argv) {
         throw std::runtime_error("no sequence has a visible frame after its first box; nothing to calibrate on");
     std::printf("calibrating %s on %zu sequences: %zu frames tracked after initialisation, %zu visible, %zu absent\n",
                 weights_path.c_str(), seqs.size(), frames, visible, frames - visible);
+    std::printf("tracker settings: exit_hold %d%s, exit window %d\n", hold,
+                hold_opt >= 0 ? " (--exit-hold)" : " (the weights file's)", window);
 
     std::printf("%-10s  %s\n", "epsilon", "mean S(x_hat) over visible frames (mean over sequences)");
     std::vector<double> means;
@@ -136,6 +139,7 @@ int cmd_calibrate(int argc, char** argv) {
         o.epsilon = choice.epsilon;
         o.exit_threshold = t.phi;
         o.exit_window = window;
+        o.exit_hold = hold;
         char comment[512];
         std::snprintf(comment, sizeof comment,
                       "exot calibrate: %zu sequences, %zu frames (%zu absent)%s\n"
@@ -143,7 +147,7 @@ int cmd_calibrate(int argc, char** argv) {
                       seqs.size(), frames, frames - visible, halve ? ", epsilon halved" : "", fmt(t.auroc).c_str(),
                       fmt(t.at_tpr95.fpr).c_str(), fmt(t.at_phi.tpr).c_str(), fmt(t.at_phi.fpr).c_str());
         write_options_file(a.str("out"), o, comment);
-        std::printf("wrote %s (odin_epsilon, exit_threshold, exit_window) for 'exot track --config'\n",
+        std::printf("wrote %s (odin_epsilon, exit_threshold, exit_window, exit_hold) for 'exot track --config'\n",
                     a.str("out").c_str());
     }
     return 0;

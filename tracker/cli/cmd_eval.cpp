@@ -29,7 +29,7 @@ namespace {
 const char* kEvalUsage =
     "usage: exot eval --weights W.exot --dataset trek150|rmot --root DIR --out DIR [--sequences LIST]\n"
     "                 [--jobs N] [--json FILE] [--upstream-compatible] [--threads N] [--config OPTIONS.txt]\n"
-    "                 [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--exit-hold 0|1] [--no-odin]\n"
+    "                 [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--exit-hold 0|1] [--exit-frames-on N] [--exit-frames-off N] [--no-odin]\n"
     "                 [--no-plots] [--resume]\n"
     "\n"
     "Tracks every sequence from its first visible ground-truth box and writes, per sequence,\n"
@@ -51,7 +51,7 @@ const char* kEvalUsage =
 int cmd_eval(int argc, char** argv) {
     CliArgs a(argc, argv,
               {"weights", "dataset", "root", "out", "sequences", "jobs", "json", "threads", "config", "epsilon",
-               "exit-window", "exit-threshold", "exit-hold", "progress-file"},
+               "exit-window", "exit-threshold", "exit-hold", "exit-frames-on", "exit-frames-off", "progress-file"},
               {"upstream-compatible", "no-plots", "no-odin", "resume", "child", "help"});
     if (a.flag("help")) {
         std::puts(kEvalUsage);
@@ -103,7 +103,7 @@ int cmd_eval(int argc, char** argv) {
         if (n_todo) run_jobs_in_process(ExotWeights::load(weights_path), opt, todo, "", true);
     } else {
         std::vector<std::string> base = {"eval", "--weights", weights_path, "--dataset", benchmark_name(bench)};
-        for (const char* k : {"config", "epsilon", "exit-window", "exit-threshold", "exit-hold"})
+        for (const char* k : {"config", "epsilon", "exit-window", "exit-threshold", "exit-hold", "exit-frames-on", "exit-frames-off"})
             if (a.has(k)) base.push_back(std::string("--") + k), base.push_back(a.str(k));
         if (a.flag("no-odin")) base.push_back("--no-odin");
         run_jobs_in_children(base, todo, n_jobs, threads, out);

@@ -1,8 +1,10 @@
 // `exot track`: follow the target through a folder of frames, a video file or a camera, and
 // write results.tsv, JSON lines on stdout, and/or annotated frames with the exit plot.
 #include <algorithm>
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <vector>
 
@@ -12,7 +14,10 @@
 #include "tracker/cli/tracker_options.h"
 #include "tracker/eval/dataset.h"
 #include "tracker/core/tracking_loop.h"
+#include "tracker/core/metric_offset.h"
+#include "tracker/io/control_channel.h"
 #include "tracker/io/frame_source.h"
+#include "tracker/io/json_writer.h"
 #include "tracker/io/results_json.h"
 #include "tracker/io/results_table.h"
 #include "tracker/io/source_tracking.h"
@@ -41,40 +46,154 @@ const char* kTrackUsage =
     "--precision bf16 runs the convolutions and linear layers on bf16 weights and activations with\n"
     "fp32 sums (AVX512_BF16 only; an error elsewhere); fp32, the default, is the parity mode.";
 
+// The robot-loop options (README, "Tracking"), printed after the usage above.
+const char* kTrackRobotUsage =
+    "robot loop:\n"
+    "  --camera N|PATH       /dev/videoN or a device path (e.g. /dev/v4l/by-id/usb-...-video-index0)\n"
+    "  --camera-size WxH     size asked of the camera (default 640x480; the driver may pick the nearest)\n"
+    "  --camera-fps F        frame rate asked of the camera\n"
+    "  --latest-frame 0|1    1 (default for cameras): track the newest frame, dropping stale queued ones\n"
+    "                        (the drop count is in the summary and the end record); 0: every frame in order\n"
+    "  --skip-bad-frames     a folder frame that cannot be read is reported and skipped (cameras and videos\n"
+    "                        always skip; a folder run stops on it without this flag)\n"
+    "  --intrinsics fx,fy,cx,cy with --depth Z (metres) or --px-per-mm S: the box centre's offset from\n"
+    "                        the optical axis in metres (offset_m in --jsonl; camera frame, x right, y down)\n"
+    "  --control stdin|FIFO  line commands while running: 'init x,y,w,h', 'reset', 'quit'\n"
+    "  --exit-frames-on N, --exit-frames-off N  hysteresis: frames below / at or above the threshold\n"
+    "                        before the exit flag goes up / down (default 1, 1)\n"
+    "SIGINT and SIGTERM end any run cleanly: summary, exit plot, end record (exit code 0 for a camera,\n"
+    "128 + signal otherwise). With --jsonl a closed stdout (EPIPE) stops the run with a message.";
+
 volatile std::sig_atomic_t g_stop = 0;
-extern "C" void on_interrupt(int) { g_stop = 1; }
+extern "C" void on_stop_signal(int sig) { g_stop = sig; }
+
+// --jsonl output: a line per record, flushed; a reader that went away (EPIPE with SIGPIPE
+// ignored) or any other write failure stops the run.
+class StdoutClosed : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+void put_json_line(const std::string& line) {
+    errno = 0;
+    if (std::fputs(line.c_str(), stdout) < 0 || std::fputc('\n', stdout) == EOF || std::fflush(stdout) != 0) {
+        const int e = errno;
+        std::clearerr(stdout);
+        throw StdoutClosed(std::string("stdout: write failed (") + (e ? std::strerror(e) : "error") +
+                           "): the reader of --jsonl has gone; stopping");
+    }
+}
+
+MetricCamera metric_camera(const CliArgs& a) {
+    MetricCamera c;
+    if (!a.has("intrinsics")) {
+        if (a.has("depth") || a.has("px-per-mm")) throw UsageError("--depth and --px-per-mm need --intrinsics fx,fy,cx,cy");
+        return c;
+    }
+    const std::vector<double> k = parse_number_list(a.str("intrinsics"), "--intrinsics");
+    if (k.size() != 4) throw UsageError("--intrinsics needs 4 numbers fx,fy,cx,cy (pixels)");
+    c.fx = k[0], c.fy = k[1], c.cx = k[2], c.cy = k[3];
+    if (a.has("depth") == a.has("px-per-mm")) throw UsageError("--intrinsics needs exactly one of --depth Z (metres) and --px-per-mm S");
+    if (a.has("depth")) c.depth_m = a.number("depth", 0);
+    if (a.has("px-per-mm")) c.px_per_mm = a.number("px-per-mm", 0);
+    try {
+        check_metric_camera(c);
+    } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());
+    }
+    return c;
+}
+
+CameraOptions camera_options(const CliArgs& a) {
+    CameraOptions c;
+    c.device = a.str("camera");
+    try {
+        camera_device_path(c.device);
+    } catch (const std::invalid_argument& e) {
+        throw UsageError(std::string("--camera: ") + e.what());
+    }
+    if (a.has("camera-size")) {
+        const std::string v = a.str("camera-size");
+        int w = 0, h = 0;
+        char tail = 0;
+        if (std::sscanf(v.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 16 || h < 16 || w > 16384 || h > 16384)
+            throw UsageError("--camera-size must be WxH (16..16384), got '" + v + "'");
+        c.width = w, c.height = h;
+    }
+    if (a.has("camera-fps")) {
+        c.fps = a.number("camera-fps", 0);
+        if (!(c.fps > 0) || c.fps > 1000) throw UsageError("--camera-fps must be in (0, 1000]");
+    }
+    c.latest = a.integer("latest-frame", 1, 0, 1) == 1;
+    return c;
+}
+
+std::string box_json(const Box& b) {
+    return "{\"x\":" + json_shortest(b.x) + ",\"y\":" + json_shortest(b.y) + ",\"w\":" + json_shortest(b.w) +
+           ",\"h\":" + json_shortest(b.h) + "}";
+}
+
+int run_track(const CliArgs& a, bool jsonl, bool* stdout_ok);
 
 }  // namespace
 
 int cmd_track(int argc, char** argv) {
     CliArgs a(argc, argv,
               {"weights", "frames", "camera", "init", "out", "visualize", "max-frames", "threads", "epsilon",
-               "exit-window", "exit-threshold", "exit-hold", "dump", "replay", "config", "precision"},
-              {"no-odin", "quiet", "jsonl", "help"});
+               "exit-window", "exit-threshold", "exit-hold", "dump", "replay", "config", "precision", "camera-size",
+               "camera-fps", "latest-frame", "intrinsics", "depth", "px-per-mm", "control", "exit-frames-on",
+               "exit-frames-off"},
+              {"no-odin", "quiet", "jsonl", "help", "skip-bad-frames"});
     if (a.flag("help")) {
         std::puts(kTrackUsage);
+        std::puts(kTrackRobotUsage);
         return 0;
     }
+    const bool jsonl = a.flag("jsonl");
+    bool stdout_ok = true;
+    try {
+        return run_track(a, jsonl, &stdout_ok);
+    } catch (const StdoutClosed& e) {
+        std::fprintf(stderr, "exot track: %s\n", e.what());
+        return 1;
+    } catch (const UsageError&) {
+        throw;  // nothing ran: the usage message on stderr is the answer
+    } catch (const std::exception& e) {
+        // A program reading --jsonl learns why the stream ends.
+        if (jsonl && stdout_ok) try {
+                put_json_line(format_event("error", e.what()));
+            } catch (const std::exception&) {
+            }
+        throw;
+    }
+}
+
+namespace {
+
+int run_track(const CliArgs& a, bool jsonl, bool* stdout_ok) {
     const std::string weights = a.required("weights");
     Precision precision = Precision::FP32;
     if (a.has("precision") && !parse_precision(a.str("precision"), &precision))
         throw UsageError("--precision must be fp32 or bf16");
     require_precision(precision);   // before opening the source
-    if (a.has("frames") == a.has("camera")) throw UsageError("give exactly one of --frames DIR|VIDEO and --camera N");
-    const bool jsonl = a.flag("jsonl");
+    if (a.has("frames") == a.has("camera")) throw UsageError("give exactly one of --frames DIR|VIDEO and --camera N|PATH");
     if (!a.has("out") && !jsonl && !a.has("visualize"))
         throw UsageError("nothing to write: give --out results.tsv, --jsonl and/or --visualize OUT");
-    const int camera = a.has("camera") ? a.integer("camera", 0, 0, 1 << 20) : -1;
+    const bool camera = a.has("camera");
+    if (!camera && (a.has("camera-size") || a.has("camera-fps") || a.has("latest-frame")))
+        throw UsageError("--camera-size, --camera-fps and --latest-frame are options of --camera");
     const int max_frames = a.integer("max-frames", -1, 1, 1 << 30);
     const TrackerOptions opt = tracker_options(a);
+    const MetricCamera metric = metric_camera(a);
     set_num_threads(a.integer("threads", default_threads(), 1, 256));
     const bool quiet = a.flag("quiet");
     // With --jsonl stdout carries nothing but the JSON lines.
     std::FILE* human = jsonl ? stderr : stdout;
 
-    const std::string sequence_dir = camera < 0 ? sequence_folder_of(a.str("frames")) : "";
+    const std::string sequence_dir = camera ? "" : sequence_folder_of(a.str("frames"));
     std::unique_ptr<FrameSource> source =
-        make_frame_source(sequence_dir.empty() ? a.str("frames") : sequence_dir + "/img", camera);
+        camera ? open_camera_source(camera_options(a))
+               : make_frame_source(sequence_dir.empty() ? a.str("frames") : sequence_dir + "/img", -1);
     const Box init = initial_box(a, sequence_dir, source->folder());
     std::fprintf(human, "source: %s\n", source->describe().c_str());
     std::fflush(human);
@@ -86,6 +205,8 @@ int cmd_track(int argc, char** argv) {
         std::fprintf(stderr, "exot track: note: the weights have no OOD head; tracking without exit-awareness\n");
     std::unique_ptr<ReferenceReplay> replay;
     if (a.has("replay")) replay = std::make_unique<ReferenceReplay>(a.str("replay"));
+    std::unique_ptr<ControlChannel> control;
+    if (a.has("control")) control = std::make_unique<ControlChannel>(a.str("control"));
 
     std::unique_ptr<ResultsWriter> results;
     if (a.has("out")) results = std::make_unique<ResultsWriter>(a.str("out"));
@@ -100,51 +221,97 @@ int cmd_track(int argc, char** argv) {
             std::fprintf(human, "exot track: note: ignoring the ground truth: %s\n", e.what());
         }
     }
-    if (source->live()) std::signal(SIGINT, on_interrupt);
+    // Every source ends cleanly on SIGINT / SIGTERM: the frame in progress finishes (its picture
+    // complete), then the summary, the exit plot and the end record.
+    std::signal(SIGINT, on_stop_signal);
+    std::signal(SIGTERM, on_stop_signal);
+    struct RestoreSignals {
+        ~RestoreSignals() {
+            std::signal(SIGINT, SIG_DFL);
+            std::signal(SIGTERM, SIG_DFL);
+        }
+    } restore_signals;
+    const double threshold = tracker.exit_decision().threshold();
 
-    size_t count = 0;
-    auto emit = [&](const FrameResult& r, const Image& img, const std::string& name) {
+    size_t count = 0;  // source frames given to the outputs (ground truth follows it)
+    SourceTrackingCallbacks cb;
+    cb.on_frame = [&](const FrameResult& r, const Image& img, const std::string& name, const FrameRecordContext& c) {
         if (results) results->write(r);
         if (jsonl) {
-            std::fputs(format_json_line(r, img.width, img.height, name).c_str(), stdout);
-            std::fputc('\n', stdout);
-            std::fflush(stdout);
+            FrameRecordContext ctx = c;
+            ctx.camera = &metric;
+            put_json_line(format_json_line(r, name, ctx));
+            const std::string edge = format_edge_event(r, name, ctx);
+            if (!edge.empty()) put_json_line(edge);
         }
         if (!quiet) {
             if (r.frame == 0) std::fprintf(human, "%s\n", frame_table_header());
             std::fprintf(human, "%s\n", format_frame_line(r).c_str());
         }
-        if (vis) vis->add(img, r, count < truth.size() ? &truth[count] : nullptr);
+        if (vis) vis->add(img, r, count < truth.size() ? &truth[count] : nullptr, threshold);
         ++count;
+    };
+    cb.on_error = [&](const std::string& name, const std::string& message) {
+        std::fprintf(stderr, "exot track: skipped a frame: %s\n", message.c_str());
+        if (jsonl) put_json_line(format_event("frame_error", message, "\"name\":" + json_string(name)));
+        ++count;  // the skipped frame had its ground-truth line
+    };
+    cb.on_control = [&](const ControlCommand& c, const std::string& error) {
+        if (!error.empty()) {
+            std::fprintf(stderr, "exot track: --control: '%s': %s\n", c.text.c_str(), error.c_str());
+            if (jsonl) put_json_line(format_event("control_error", error, "\"command\":" + json_string(c.text)));
+            return;
+        }
+        if (jsonl) {
+            const char* kind = c.kind == ControlCommand::Init ? "init" : c.kind == ControlCommand::Reset ? "reset" : "quit";
+            put_json_line(format_event(kind, "", "\"command\":" + json_string(c.text) +
+                                                     (c.kind == ControlCommand::Init ? ",\"box\":" + box_json(c.box) : "")));
+        }
     };
     SourceTrackingOptions run;
     run.max_frames = max_frames;
     run.stop = &g_stop;
     run.replay = replay.get();
     run.dump_dir = a.str("dump");
-    std::vector<double> ms;
+    run.skip_bad_frames = source->folder().empty() || a.flag("skip-bad-frames");
+    run.control = control.get();
+    SourceRunSummary summary;
     try {
-        ms = track_source(tracker, *source, init, run, emit);
+        summary = track_source(tracker, *source, init, run, cb);
+    } catch (const StdoutClosed&) {
+        *stdout_ok = false;
+        if (vis) try {
+                vis->finish(threshold);
+            } catch (...) {
+            }
+        throw;
     } catch (...) {
         // Keep what the run produced so far: the plot of the frames before the failure.
         if (vis) try {
-                vis->finish(tracker.exit_decision().threshold());
+                vis->finish(threshold);
             } catch (...) {
             }
         throw;
     }
-    if (source->live()) std::signal(SIGINT, SIG_DFL);
 
+    std::vector<double> ms = summary.ms;
     std::sort(ms.begin(), ms.end());
     const double median = ms.empty() ? 0 : ms[ms.size() / 2];
     std::fprintf(human, "tracked %zu frames (%zu after initialisation), median frame %.1f ms (%.1f fps), %d threads, %s",
-                 count, ms.size(), median, median > 0 ? 1000.0 / median : 0.0, num_threads(), precision_name(precision));
+                 summary.frames, ms.size(), median, median > 0 ? 1000.0 / median : 0.0, num_threads(),
+                 precision_name(precision));
     if (results) std::fprintf(human, " -> %s", a.str("out").c_str());
     std::fprintf(human, "\n");
-    std::fprintf(human, "exit decision: epsilon %g, moving average over %d frames, exit below %g\n", tracker.epsilon(),
-                 tracker.exit_decision().window(), tracker.exit_decision().threshold());
+    std::fprintf(human, "ended: %s; %ld frames skipped as unreadable, %ld dropped by the camera for fresher ones\n",
+                 summary.end.c_str(), summary.frame_errors, summary.dropped);
+    std::fprintf(human, "exit decision: epsilon %g, moving average over %d frames, exit below %g", tracker.epsilon(),
+                 tracker.exit_decision().window(), threshold);
+    if (tracker.exit_decision().frames_on() > 1 || tracker.exit_decision().frames_off() > 1)
+        std::fprintf(human, " (up after %d frames, down after %d)", tracker.exit_decision().frames_on(),
+                     tracker.exit_decision().frames_off());
+    std::fprintf(human, "\n");
     if (vis) {
-        const std::string plot = vis->finish(tracker.exit_decision().threshold());
+        const std::string plot = vis->finish(threshold);
         std::fprintf(human, "visualisation: %s, exit plot %s\n", a.str("visualize").c_str(), plot.c_str());
     }
     if (replay) {
@@ -154,7 +321,19 @@ int cmd_track(int argc, char** argv) {
                      "worst: box %.3g of the crop, conf %.3g, score %.3g\n",
                      rs.agree, rs.frames, rs.box_err, rs.conf_err, rs.score_err);
     }
+    if (jsonl) {
+        char extra[256];
+        std::snprintf(extra, sizeof extra, "\"reason\":%s,\"frames\":%zu,\"tracked\":%zu,\"dropped\":%ld,\"frame_errors\":%ld",
+                      json_string(summary.end).c_str(), summary.frames, ms.size(), summary.dropped,
+                      summary.frame_errors);
+        put_json_line(format_event("end", "", extra));
+    }
+    std::fflush(human);
+    const int sig = static_cast<int>(g_stop);
+    if (sig && !source->live()) return 128 + sig;  // a file run cut short says so; a camera ends this way
     return 0;
 }
+
+}  // namespace
 
 }  // namespace exot

@@ -20,6 +20,8 @@ TrackerOptions tracker_options(const CliArgs& a) {
     o.exit_window = a.integer("exit-window", o.exit_window, 1, 1 << 20);
     if (a.has("exit-threshold")) o.exit_threshold = a.number("exit-threshold", 0);
     o.exit_hold = a.integer("exit-hold", o.exit_hold, 0, 1);
+    o.exit_frames_on = a.integer("exit-frames-on", o.exit_frames_on, 1, 1 << 20);
+    o.exit_frames_off = a.integer("exit-frames-off", o.exit_frames_off, 1, 1 << 20);
     o.odin = !a.flag("no-odin");
     return o;
 }

@@ -44,6 +44,15 @@ bool ood_finite(const OodHead& head) {
 
 }  // namespace
 
+const char* track_state_name(TrackState s) {
+    switch (s) {
+        case TrackState::Tracking: return "tracking";
+        case TrackState::Held: return "held";
+        case TrackState::Exited: return "exited";
+    }
+    return "?";
+}
+
 TrackingLoop::TrackingLoop(std::shared_ptr<const ExotWeights> weights, const TrackerOptions& opt)
     : net_(std::move(weights), opt.keep_intermediates, opt.gemm_kernels ? *opt.gemm_kernels : our_gemm_kernels()),
       opt_(opt) {
@@ -51,7 +60,8 @@ TrackingLoop::TrackingLoop(std::shared_ptr<const ExotWeights> weights, const Tra
     epsilon_ = opt.epsilon >= 0 ? opt.epsilon : c.odin_epsilon;
     exit_hold_ = opt.exit_hold >= 0 ? opt.exit_hold == 1 : c.exit_hold;
     exit_ = ExitDecision(opt.exit_window >= 1 ? opt.exit_window : c.exit_window,
-                         std::isnan(opt.exit_threshold) ? c.exit_threshold : opt.exit_threshold);
+                         std::isnan(opt.exit_threshold) ? c.exit_threshold : opt.exit_threshold, opt.exit_frames_on,
+                         opt.exit_frames_off);
     if (const OodHead* ood = net_.ood_head(); ood && opt_.odin) {
         const OodHeadWeights& w = ood->weights();
         odin_grad_ = std::make_unique<OodGradient>(w, net_.gemm_kernels());
@@ -106,10 +116,16 @@ FrameResult TrackingLoop::initialize(const Image& frame, const Box& box) {
     set_template(frame, box, 1);
     state_ = box;
     init_box_ = box;
+    init_width_ = frame.width;
+    init_height_ = frame.height;
     frame_id_ = 0;
+    frames_since_measured_ = 0;
+    exit_flag_ = false;
     exit_.reset();
     initialized_ = true;
     FrameResult r;
+    r.width = frame.width;
+    r.height = frame.height;
     r.box = box;
     r.crop_state = box;
     r.conf = 1;
@@ -126,6 +142,10 @@ FrameResult TrackingLoop::track_from(const Image& frame, const Box& state, bool 
 FrameResult TrackingLoop::step(const Image& frame, const Box& state, int rule) {
     if (!initialized_) throw std::logic_error("track() before initialize()");
     if (frame.empty()) throw std::invalid_argument("frame is empty");
+    if (frame.width != init_width_ || frame.height != init_height_)
+        throw std::invalid_argument("frame is " + std::to_string(frame.width) + "x" + std::to_string(frame.height) +
+                                    ", the tracker was initialised on a " + std::to_string(init_width_) + "x" +
+                                    std::to_string(init_height_) + " frame (initialise again for a new size)");
     check_box(state);
     const auto t0 = std::chrono::steady_clock::now();
     const ExotConfig& c = net_.config();
@@ -189,6 +209,15 @@ FrameResult TrackingLoop::step(const Image& frame, const Box& state, int rule) {
         }
     }
     state_ = r.box;
+    r.width = frame.width;
+    r.height = frame.height;
+    if (r.exit) r.state = TrackState::Exited;
+    else if (r.held || r.non_finite) r.state = TrackState::Held;
+    frames_since_measured_ = r.measured() ? 0 : frames_since_measured_ + 1;
+    r.frames_since_measured = frames_since_measured_;
+    r.exit_event = r.exit && !exit_flag_;
+    r.return_event = !r.exit && exit_flag_;
+    exit_flag_ = r.exit;
     // A forced update (replay, bench) happens even on a held frame; the confidence rule does not.
     const bool update = !r.non_finite &&
                         (rule == kUpdateForced ||

@@ -23,10 +23,22 @@ struct TrackerOptions {
     double exit_threshold = NAN;  // NaN: the file's default
     int exit_hold = -1;         // hold the search state on low-score frames: 0 off, 1 on, < 0 the file's default
     bool odin = true;           // run the perturbation (otherwise score_perturbed = score)
+    // Hysteresis of the exit flag (ExitDecision): consecutive frames below / above the
+    // threshold before it goes up / down; < 1: 1 (frame by frame, as upstream).
+    int exit_frames_on = 1, exit_frames_off = 1;
     bool keep_intermediates = false;
     // The GEMM-based kernels of every graph (null: ours); the benchmark's baseline passes its own.
     const GemmKernelSet* gemm_kernels = nullptr;
 };
+
+// What a frame's box is, for a program acting on it:
+//   Tracking: the box is this frame's measurement of the target;
+//   Held:     the frame scored below the exit threshold (or its box collapsed, or the network gave
+//             NaN/Inf) while the exit flag is still down: the box is where the target was last
+//             seen, not a measurement;
+//   Exited:   the exit flag is up: the target has left the view; the box is the last-seen place.
+enum class TrackState { Tracking, Held, Exited };
+const char* track_state_name(TrackState s);  // "tracking", "held", "exited"
 
 struct FrameResult {
     int frame = 0;            // 0 = the initialisation frame
@@ -54,6 +66,12 @@ struct FrameResult {
     // is not fed (score_avg and exit repeat the previous frame's), and the raw fields (pred,
     // conf, scores) are left as computed, for diagnosis.
     bool non_finite = false;
+    TrackState state = TrackState::Tracking;
+    int frames_since_measured = 0;  // 0 on a Tracking frame (and the initialisation frame), else +1 per frame
+    bool exit_event = false;    // the exit flag went up on this frame
+    bool return_event = false;  // the exit flag went down on this frame (the target is back)
+    int width = 0, height = 0;  // the frame's size
+    bool measured() const { return state == TrackState::Tracking; }
     double ms = 0;            // wall time of the frame
     double ood_ms = 0;        // of which: the OOD head's forward on the search feature
     double odin_ms = 0;       //           the ODIN step (gradient, perturbation, head re-run)
@@ -66,6 +84,8 @@ public:
 
     // Throws std::invalid_argument for an empty frame or an unusable box (the state is then unchanged).
     FrameResult initialize(const Image& frame, const Box& box);
+    // track() and track_from() throw std::invalid_argument (state unchanged) for a frame whose size
+    // differs from the initialisation frame's: the boxes would be in another image's pixels.
     FrameResult track(const Image& frame);
     // Replay: crop around `state` instead of the tracker's own previous box, and replace the
     // dynamic template only when `update_template` says so (the reference's decision).
@@ -112,6 +132,9 @@ private:
     TestHooks hooks_;
     Box state_;
     Box init_box_;  // the initial box: the target's size while exit_hold holds the search state
+    int init_width_ = 0, init_height_ = 0;  // every tracked frame must have the initial frame's size
+    int frames_since_measured_ = 0;
+    bool exit_flag_ = false;  // the previous frame's exit flag, for the edges
     int frame_id_ = 0;
     bool initialized_ = false;
 };

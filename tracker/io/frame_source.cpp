@@ -12,7 +12,7 @@ namespace exot {
 #if EXOT_HAVE_VIDEOIO
 // tracker/io/frame_source_opencv.cpp, compiled only when OpenCV videoio is linked in.
 std::unique_ptr<FrameSource> open_opencv_video(const std::string& path);
-std::unique_ptr<FrameSource> open_opencv_camera(int index, int width, int height);
+std::unique_ptr<FrameSource> open_opencv_camera(const CameraOptions& options);
 #endif
 
 namespace {
@@ -24,8 +24,12 @@ public:
     bool next(Image& out, std::string* name) override {
         if (next_ >= paths_.size()) return false;
         const std::string& path = paths_[next_++];
-        out = load_image(path);  // its errors name the file
         if (name) *name = std::filesystem::path(path).filename().string();
+        try {
+            out = load_image(path);  // its errors name the file
+        } catch (const std::runtime_error& e) {
+            throw FrameReadError(e.what());  // the next file may well be readable
+        }
         return true;
     }
 
@@ -64,13 +68,47 @@ std::unique_ptr<FrameSource> open_video_source(const std::string& path) {
 #endif
 }
 
-std::unique_ptr<FrameSource> open_camera_source(int index, int width, int height) {
-    if (index < 0) throw std::invalid_argument("camera index must be >= 0 (got " + std::to_string(index) + ")");
+std::string camera_device_path(const std::string& d) {
+    if (d.empty()) throw std::invalid_argument("camera: give a device path or a number N for /dev/videoN");
+    if (d.find_first_not_of("0123456789") == std::string::npos) {
+        if (d.size() > 6) throw std::invalid_argument("camera number '" + d + "' is too large");
+        return "/dev/video" + d;
+    }
+    if (d[0] == '-') throw std::invalid_argument("camera number must be >= 0 (got " + d + ")");
+    return d;
+}
+
+std::unique_ptr<FrameSource> open_camera_source(const CameraOptions& options) {
 #if EXOT_HAVE_VIDEOIO
-    return open_opencv_camera(index, width, height);
+    try {
+        return open_v4l2_camera(options);
+    } catch (const std::runtime_error& e) {
+        // Pixel formats other than MJPEG/YUYV: OpenCV converts them (no latest-frame drop count).
+        if (std::string(e.what()).find("offers neither MJPEG nor YUYV") == std::string::npos) throw;
+        return open_opencv_camera(options);
+    }
 #else
-    return open_v4l2_camera(index, width, height);
+    return open_v4l2_camera(options);
 #endif
+}
+
+namespace {
+CameraOptions camera_number(int index, int width, int height) {
+    if (index < 0) throw std::invalid_argument("camera index must be >= 0 (got " + std::to_string(index) + ")");
+    CameraOptions o;
+    o.device = std::to_string(index);
+    o.width = width;
+    o.height = height;
+    return o;
+}
+}  // namespace
+
+std::unique_ptr<FrameSource> open_camera_source(int index, int width, int height) {
+    return open_camera_source(camera_number(index, width, height));
+}
+
+std::unique_ptr<FrameSource> open_v4l2_camera(int index, int width, int height) {
+    return open_v4l2_camera(camera_number(index, width, height));
 }
 
 std::unique_ptr<FrameSource> make_frame_source(const std::string& frames_or_video, int camera) {

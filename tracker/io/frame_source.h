@@ -7,7 +7,9 @@
 // packages, so it reads cameras directly through V4L2 and has no video-file input.
 #pragma once
 
+#include <cmath>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -15,15 +17,31 @@
 
 namespace exot {
 
+// One frame could not be read (a corrupt file, a frame the decoder refuses, a buffer the camera
+// driver marked bad) but the source can go on with the next one. Any other exception from
+// next() means the source itself failed.
+class FrameReadError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
 class FrameSource {
 public:
     virtual ~FrameSource() = default;
 
     // Reads the next frame into `out` and, when `name` is non-null, a label for it (the file
     // name for a folder, "clip.mp4#12" for a video, "camera 0#12" for a camera). Returns
-    // false at the end of the sequence. A frame that cannot be read throws
-    // std::runtime_error naming it, so a run never silently skips frames.
+    // false at the end of the sequence. A frame that cannot be read throws FrameReadError
+    // naming it (the caller decides whether to skip it: never silently); a failed source throws
+    // std::runtime_error.
     virtual bool next(Image& out, std::string* name) = 0;
+
+    // When the last frame next() returned was captured, in monotonic seconds (CLOCK_MONOTONIC),
+    // if the source knows (a V4L2 camera's driver timestamp); NaN otherwise.
+    virtual double capture_time() const { return NAN; }
+
+    // Frames the source dropped so far to deliver the newest one (a camera's latest-frame mode).
+    virtual long dropped() const { return 0; }
 
     // One line for the terminal: kind, path or device, frame count or size when known.
     virtual std::string describe() const = 0;
@@ -48,12 +66,28 @@ std::unique_ptr<FrameSource> open_folder_source(const std::string& dir);
 // "video files need the dynamic build (OpenCV videoio)".
 std::unique_ptr<FrameSource> open_video_source(const std::string& path);
 
-// Camera /dev/video<index>: OpenCV videoio in the dynamic build, V4L2 in the static build.
-// Asks for width x height (the driver may choose the nearest size it supports). Throws
-// std::runtime_error when the camera cannot be opened.
-std::unique_ptr<FrameSource> open_camera_source(int index, int width = 640, int height = 480);
+struct CameraOptions {
+    std::string device;             // "/dev/video0", "/dev/v4l/by-id/...", or a number N = /dev/videoN
+    int width = 640, height = 480;  // asked for; the driver may choose the nearest size it supports
+    double fps = 0;                 // > 0: asked for (the driver may round it)
+    // Deliver the newest frame the camera has, dropping the older queued ones (counted by
+    // dropped()): a tracker slower than the camera then works on fresh frames. false: every
+    // frame in capture order (they age while the tracker falls behind).
+    bool latest = true;
+};
+
+// "N" -> "/dev/videoN"; a path stays as given. Throws std::invalid_argument for "" or a negative N.
+std::string camera_device_path(const std::string& device_or_index);
+
+// The camera: the V4L2 reader (MJPEG or YUYV); in the dynamic build OpenCV videoio for a camera
+// offering neither. Throws std::runtime_error when the camera cannot be opened.
+std::unique_ptr<FrameSource> open_camera_source(const CameraOptions& options);
 
 // The V4L2 reader itself (both builds, Linux): MJPEG when the camera offers it, else YUYV.
+std::unique_ptr<FrameSource> open_v4l2_camera(const CameraOptions& options);
+
+// /dev/video<index> with the other options at their defaults (index < 0: std::invalid_argument).
+std::unique_ptr<FrameSource> open_camera_source(int index, int width = 640, int height = 480);
 std::unique_ptr<FrameSource> open_v4l2_camera(int index, int width = 640, int height = 480);
 
 // camera >= 0: that camera (frames_or_video must then be empty); otherwise a directory is a

@@ -1,7 +1,12 @@
 // Video files and cameras through OpenCV videoio. Compiled only in the dynamic build when
 // videoio is found (the static build cannot link it from Debian's packages; see
 // frame_source_v4l2.cpp for its camera path). Nothing else in the project includes OpenCV.
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
 #include <filesystem>
+#include <mutex>
+#include <thread>
 #include <stdexcept>
 #include <system_error>
 
@@ -16,7 +21,7 @@
 namespace exot {
 
 std::unique_ptr<FrameSource> open_opencv_video(const std::string& path);
-std::unique_ptr<FrameSource> open_opencv_camera(int index, int width, int height);
+std::unique_ptr<FrameSource> open_opencv_camera(const CameraOptions& options);
 
 namespace {
 
@@ -63,9 +68,11 @@ public:
         } else if (!cap_.read(pending_) || pending_.empty()) {
             // The container's count is exact for the usual formats; stopping more than one frame
             // short of it means a frame failed to decode, not the end of the file.
-            if (count_ > 0 && index_ + 1 < count_)
-                throw std::runtime_error(label + ": frame cannot be decoded (the video says it has " +
-                                         std::to_string(count_) + " frames)");
+            if (count_ > 0 && index_ + 1 < count_) {
+                ++index_;  // skip it; the next read starts after it
+                throw FrameReadError(label + ": frame cannot be decoded (the video says it has " +
+                                     std::to_string(count_) + " frames)");
+            }
             return false;
         }
         out = image_from_mat(pending_, label);
@@ -92,40 +99,75 @@ private:
     double fps_ = 0;
 };
 
+// In latest-frame mode a thread reads the camera continuously and keeps only the newest frame;
+// next() takes it (a frame replaced before it was taken counts as dropped).
 class OpenCvCamera : public FrameSource {
 public:
-    OpenCvCamera(int index, int width, int height) : index_(index) {
-        const std::string dev = "/dev/video" + std::to_string(index);
+    explicit OpenCvCamera(const CameraOptions& o) : dev_(camera_device_path(o.device)), latest_(o.latest) {
+        name_ = "camera " + o.device;
         {
             QuietOpenCvLog quiet;
-            cap_.open(index, cv::CAP_V4L2);
+            cap_.open(dev_, cv::CAP_V4L2);
         }
         if (!cap_.isOpened())
-            throw std::runtime_error("camera " + std::to_string(index) + ": cannot open " + dev +
+            throw std::runtime_error(name_ + ": cannot open " + dev_ +
                                      " (missing, busy, or no permission: is the user in the 'video' group?)");
         // MJPEG keeps USB bandwidth low enough for full frame rates; the driver may refuse it.
         cap_.set(cv::CAP_PROP_FOURCC, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'));
-        cap_.set(cv::CAP_PROP_FRAME_WIDTH, width);
-        cap_.set(cv::CAP_PROP_FRAME_HEIGHT, height);
+        cap_.set(cv::CAP_PROP_FRAME_WIDTH, o.width);
+        cap_.set(cv::CAP_PROP_FRAME_HEIGHT, o.height);
+        if (o.fps > 0) cap_.set(cv::CAP_PROP_FPS, o.fps);
+        if (latest_) reader_ = std::thread([this] { read_loop(); });
+    }
+
+    ~OpenCvCamera() override {
+        {
+            std::lock_guard<std::mutex> lock(mu_);
+            stop_ = true;
+        }
+        if (reader_.joinable()) reader_.join();
     }
 
     bool next(Image& out, std::string* name) override {
-        const std::string label = "camera " + std::to_string(index_) + "#" + std::to_string(count_);
-        cv::Mat m;
-        if (!cap_.read(m) || m.empty()) throw std::runtime_error(label + ": frame cannot be read from the camera");
-        out = image_from_mat(m, label);
+        const std::string label = name_ + "#" + std::to_string(count_++);
         if (name) *name = label;
-        ++count_;
+        cv::Mat m;
+        bool ok = false;
+        if (latest_) {
+            std::unique_lock<std::mutex> lock(mu_);
+            if (!cv_.wait_for(lock, std::chrono::seconds(5), [&] { return fresh_ || failed_; }))
+                throw std::runtime_error(label + ": the camera delivered no frame within 5 s");
+            if (failed_ && !fresh_) throw std::runtime_error(label + ": the camera stopped delivering frames");
+            m = std::move(newest_);
+            ok = fresh_ && !newest_bad_;
+            fresh_ = false;
+            capture_time_ = newest_time_;
+        } else {
+            ok = cap_.read(m);
+            capture_time_ = NAN;
+        }
+        if (!ok || m.empty()) throw FrameReadError(label + ": frame cannot be read from the camera");
+        try {
+            out = image_from_mat(m, label);
+        } catch (const std::runtime_error& e) {
+            throw FrameReadError(e.what());
+        }
         return true;
     }
 
     std::string describe() const override {
-        return "camera /dev/video" + std::to_string(index_) + " (OpenCV " + cap_.getBackendName() + ", " +
+        return "camera " + dev_ + " (OpenCV " + cap_.getBackendName() + ", " +
                std::to_string(static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_WIDTH))) + "x" +
-               std::to_string(static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_HEIGHT))) + ")";
+               std::to_string(static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_HEIGHT))) +
+               (latest_ ? ", latest frame)" : ", every frame)");
     }
 
     bool live() const override { return true; }
+    double capture_time() const override { return capture_time_; }
+    long dropped() const override {
+        std::lock_guard<std::mutex> lock(mu_);
+        return dropped_;
+    }
 
     double fps() const override {
         const double f = cap_.get(cv::CAP_PROP_FPS);
@@ -133,9 +175,41 @@ public:
     }
 
 private:
-    int index_;
+    void read_loop() {
+        int failures = 0;
+        for (;;) {
+            cv::Mat m;
+            const bool ok = cap_.read(m) && !m.empty();
+            const double t = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+            std::lock_guard<std::mutex> lock(mu_);
+            if (stop_) return;
+            failures = ok ? 0 : failures + 1;
+            if (failures > 50) {  // the device is gone, not one bad frame
+                failed_ = true;
+                cv_.notify_all();
+                return;
+            }
+            if (fresh_) ++dropped_;
+            newest_ = std::move(m);
+            newest_bad_ = !ok;
+            newest_time_ = t;
+            fresh_ = true;
+            cv_.notify_all();
+        }
+    }
+
+    std::string dev_, name_;
+    bool latest_;
     cv::VideoCapture cap_;
     long count_ = 0;
+    double capture_time_ = NAN;
+    std::thread reader_;
+    mutable std::mutex mu_;
+    std::condition_variable cv_;
+    cv::Mat newest_;
+    bool fresh_ = false, newest_bad_ = false, failed_ = false, stop_ = false;
+    double newest_time_ = NAN;
+    long dropped_ = 0;
 };
 
 }  // namespace
@@ -144,8 +218,8 @@ std::unique_ptr<FrameSource> open_opencv_video(const std::string& path) {
     return std::make_unique<OpenCvVideo>(path);
 }
 
-std::unique_ptr<FrameSource> open_opencv_camera(int index, int width, int height) {
-    return std::make_unique<OpenCvCamera>(index, width, height);
+std::unique_ptr<FrameSource> open_opencv_camera(const CameraOptions& options) {
+    return std::make_unique<OpenCvCamera>(options);
 }
 
 }  // namespace exot

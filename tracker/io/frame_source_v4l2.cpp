@@ -11,11 +11,14 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 
 #include "tracker/io/frame_source.h"
 #include "tracker/io/image_codec.h"
+#include "tracker/io/v4l2_frame_queue.h"
 
 namespace exot {
 
@@ -34,10 +37,27 @@ std::string fourcc_name(uint32_t f) {
     return s;
 }
 
+class FdDevice : public V4l2Device {
+public:
+    explicit FdDevice(int fd) : fd_(fd) {}
+    int wait(int timeout_ms) override {
+        fd_set fds;
+        FD_ZERO(&fds);
+        FD_SET(fd_, &fds);
+        timeval tv{timeout_ms / 1000, (timeout_ms % 1000) * 1000};
+        return ::select(fd_ + 1, &fds, nullptr, nullptr, &tv);
+    }
+    int dequeue(v4l2_buffer& b) override { return xioctl(fd_, VIDIOC_DQBUF, &b); }
+    int queue(v4l2_buffer& b) override { return xioctl(fd_, VIDIOC_QBUF, &b); }
+
+private:
+    int fd_;
+};
+
 class V4l2Camera : public FrameSource {
 public:
-    V4l2Camera(int index, int width, int height) : index_(index), dev_("/dev/video" + std::to_string(index)) {
-        if (index < 0) throw std::invalid_argument("camera index must be >= 0 (got " + std::to_string(index) + ")");
+    explicit V4l2Camera(const CameraOptions& o) : dev_(camera_device_path(o.device)), latest_(o.latest) {
+        name_ = "camera " + o.device;
         fd_ = ::open(dev_.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
         if (fd_ < 0) {
             const int e = errno;
@@ -45,10 +65,10 @@ public:
             if (e == ENOENT) why = "no such device";
             if (e == EACCES) why = "permission denied (is the user in the 'video' group?)";
             if (e == EBUSY) why = "busy (another program is using the camera)";
-            throw std::runtime_error("camera " + std::to_string(index) + ": cannot open " + dev_ + ": " + why);
+            throw std::runtime_error(name_ + ": cannot open " + dev_ + ": " + why);
         }
         try {
-            setup(width, height);
+            setup(o.width, o.height, o.fps);
         } catch (...) {
             release();
             throw;
@@ -58,22 +78,13 @@ public:
     ~V4l2Camera() override { release(); }
 
     bool next(Image& out, std::string* name) override {
-        const std::string label = "camera " + std::to_string(index_) + "#" + std::to_string(count_);
-        v4l2_buffer buf{};
-        buf.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-        buf.memory = V4L2_MEMORY_MMAP;
-        for (;;) {
-            fd_set fds;
-            FD_ZERO(&fds);
-            FD_SET(fd_, &fds);
-            timeval tv{5, 0};
-            const int r = ::select(fd_ + 1, &fds, nullptr, nullptr, &tv);
-            if (r < 0 && errno == EINTR) continue;
-            if (r < 0) fail(label + ": waiting for a frame failed");
-            if (r == 0) throw std::runtime_error(label + ": " + dev_ + " delivered no frame within 5 s");
-            if (xioctl(fd_, VIDIOC_DQBUF, &buf) == 0) break;
-            if (errno != EAGAIN) fail(label + ": cannot dequeue a frame");
-        }
+        const std::string label = name_ + "#" + std::to_string(count_);
+        if (name) *name = label;
+        ++count_;  // a bad frame keeps its number: the labels say which ones were lost
+        FdDevice device(fd_);
+        DequeuedBuffer got = dequeue_frame(device, latest_, 5000, label);
+        dropped_ += got.dropped;
+        v4l2_buffer& buf = got.buf;
         // Give the buffer back to the driver whatever happens to this frame.
         struct Requeue {
             int fd;
@@ -81,28 +92,40 @@ public:
             ~Requeue() { xioctl(fd, VIDIOC_QBUF, b); }
         } requeue{fd_, &buf};
         if (buf.index >= buffers_.size()) throw std::runtime_error(label + ": driver returned an unknown buffer");
+        capture_time_ = buffer_capture_time(buf);
         const uint8_t* data = static_cast<const uint8_t*>(buffers_[buf.index].start);
         const size_t used = std::min<size_t>(buf.bytesused, buffers_[buf.index].length);
-        if (buf.flags & V4L2_BUF_FLAG_ERROR) throw std::runtime_error(label + ": the driver marked the frame corrupt");
+        if (buf.flags & V4L2_BUF_FLAG_ERROR) throw FrameReadError(label + ": the driver marked the frame corrupt");
         if (mjpeg_) {
             const std::vector<uint8_t> jpeg = jpeg_with_default_huffman(data, used);
-            out = decode_image(jpeg.data(), jpeg.size(), label);
+            try {
+                out = decode_image(jpeg.data(), jpeg.size(), label);
+            } catch (const std::runtime_error& e) {
+                throw FrameReadError(e.what());
+            }
         } else {
             if (used < stride_ * size_t(height_))
-                throw std::runtime_error(label + ": short YUYV frame (" + std::to_string(used) + " bytes)");
+                throw FrameReadError(label + ": short YUYV frame (" + std::to_string(used) + " bytes)");
             out.width = width_;
             out.height = height_;
             out.rgb.resize(size_t(width_) * height_ * 3);
             yuyv_to_rgb(data, width_, height_, stride_, out.rgb.data());
         }
-        if (name) *name = label;
-        ++count_;
         return true;
     }
 
+    double capture_time() const override { return capture_time_; }
+    long dropped() const override { return dropped_; }
+
     std::string describe() const override {
-        return "camera " + dev_ + " (V4L2, " + (mjpeg_ ? "MJPEG " : "YUYV ") + std::to_string(width_) + "x" +
-               std::to_string(height_) + ")";
+        std::string s = "camera " + dev_ + " (V4L2, " + (mjpeg_ ? "MJPEG " : "YUYV ") + std::to_string(width_) + "x" +
+                        std::to_string(height_);
+        if (fps_ > 0) {
+            char f[32];
+            std::snprintf(f, sizeof f, ", %.4g fps", fps_);
+            s += f;
+        }
+        return s + (latest_ ? ", latest frame)" : ", every frame)");
     }
 
     bool live() const override { return true; }
@@ -117,14 +140,16 @@ private:
         throw std::runtime_error(what + " (" + dev_ + ": " + std::strerror(errno) + ")");
     }
 
-    void setup(int width, int height) {
+    double fps() const override { return fps_; }
+
+    void setup(int width, int height, double fps) {
         v4l2_capability cap{};
-        if (xioctl(fd_, VIDIOC_QUERYCAP, &cap) < 0) fail("camera " + std::to_string(index_) + ": not a V4L2 device");
+        if (xioctl(fd_, VIDIOC_QUERYCAP, &cap) < 0) fail(name_ + ": not a V4L2 device");
         const uint32_t caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
         if (!(caps & V4L2_CAP_VIDEO_CAPTURE))
-            throw std::runtime_error("camera " + std::to_string(index_) + ": " + dev_ + " cannot capture video");
+            throw std::runtime_error(name_ + ": " + dev_ + " cannot capture video");
         if (!(caps & V4L2_CAP_STREAMING))
-            throw std::runtime_error("camera " + std::to_string(index_) + ": " + dev_ + " has no streaming I/O");
+            throw std::runtime_error(name_ + ": " + dev_ + " has no streaming I/O");
 
         // MJPEG first (less USB bandwidth, decodes with stb_image), then uncompressed YUYV.
         v4l2_format fmt{};
@@ -142,7 +167,7 @@ private:
             }
         }
         if (!ok)
-            throw std::runtime_error("camera " + std::to_string(index_) + ": " + dev_ +
+            throw std::runtime_error(name_ + ": " + dev_ +
                                      " offers neither MJPEG nor YUYV (it chose " +
                                      fourcc_name(fmt.fmt.pix.pixelformat) + ")");
         mjpeg_ = fmt.fmt.pix.pixelformat != V4L2_PIX_FMT_YUYV;
@@ -150,30 +175,41 @@ private:
         height_ = static_cast<int>(fmt.fmt.pix.height);
         stride_ = std::max<size_t>(fmt.fmt.pix.bytesperline, size_t(width_) * 2);
         if (width_ <= 0 || height_ <= 0 || (!mjpeg_ && width_ % 2))
-            throw std::runtime_error("camera " + std::to_string(index_) + ": unusable frame size " +
+            throw std::runtime_error(name_ + ": unusable frame size " +
                                      std::to_string(width_) + "x" + std::to_string(height_));
+
+        // The frame rate: asked for when given, then read back (the driver rounds it).
+        v4l2_streamparm parm{};
+        parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+        if (fps > 0 && xioctl(fd_, VIDIOC_G_PARM, &parm) == 0 && (parm.parm.capture.capability & V4L2_CAP_TIMEPERFRAME)) {
+            parm.parm.capture.timeperframe.numerator = 1000;
+            parm.parm.capture.timeperframe.denominator = static_cast<uint32_t>(fps * 1000 + 0.5);
+            xioctl(fd_, VIDIOC_S_PARM, &parm);
+        }
+        if (xioctl(fd_, VIDIOC_G_PARM, &parm) == 0 && parm.parm.capture.timeperframe.numerator > 0)
+            fps_ = double(parm.parm.capture.timeperframe.denominator) / parm.parm.capture.timeperframe.numerator;
 
         v4l2_requestbuffers req{};
         req.count = 4;
         req.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
         req.memory = V4L2_MEMORY_MMAP;
-        if (xioctl(fd_, VIDIOC_REQBUFS, &req) < 0) fail("camera " + std::to_string(index_) + ": no mmap streaming");
+        if (xioctl(fd_, VIDIOC_REQBUFS, &req) < 0) fail(name_ + ": no mmap streaming");
         if (req.count < 2)
-            throw std::runtime_error("camera " + std::to_string(index_) + ": driver granted too few buffers");
+            throw std::runtime_error(name_ + ": driver granted too few buffers");
         buffers_.resize(req.count);
         for (uint32_t i = 0; i < req.count; ++i) {
             v4l2_buffer b{};
             b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
             b.memory = V4L2_MEMORY_MMAP;
             b.index = i;
-            if (xioctl(fd_, VIDIOC_QUERYBUF, &b) < 0) fail("camera " + std::to_string(index_) + ": cannot query buffer");
+            if (xioctl(fd_, VIDIOC_QUERYBUF, &b) < 0) fail(name_ + ": cannot query buffer");
             buffers_[i].length = b.length;
             buffers_[i].start = ::mmap(nullptr, b.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_, b.m.offset);
-            if (buffers_[i].start == MAP_FAILED) fail("camera " + std::to_string(index_) + ": cannot map buffer");
-            if (xioctl(fd_, VIDIOC_QBUF, &b) < 0) fail("camera " + std::to_string(index_) + ": cannot queue buffer");
+            if (buffers_[i].start == MAP_FAILED) fail(name_ + ": cannot map buffer");
+            if (xioctl(fd_, VIDIOC_QBUF, &b) < 0) fail(name_ + ": cannot queue buffer");
         }
         v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-        if (xioctl(fd_, VIDIOC_STREAMON, &type) < 0) fail("camera " + std::to_string(index_) + ": cannot start streaming");
+        if (xioctl(fd_, VIDIOC_STREAMON, &type) < 0) fail(name_ + ": cannot start streaming");
         streaming_ = true;
     }
 
@@ -190,8 +226,10 @@ private:
         fd_ = -1;
     }
 
-    int index_;
-    std::string dev_;
+    std::string dev_, name_;
+    bool latest_ = true;
+    double fps_ = 0, capture_time_ = NAN;
+    long dropped_ = 0;
     int fd_ = -1;
     bool mjpeg_ = true, streaming_ = false;
     int width_ = 0, height_ = 0;
@@ -249,8 +287,8 @@ std::vector<uint8_t> default_dht_segment() {
 
 }  // namespace
 
-std::unique_ptr<FrameSource> open_v4l2_camera(int index, int width, int height) {
-    return std::make_unique<V4l2Camera>(index, width, height);
+std::unique_ptr<FrameSource> open_v4l2_camera(const CameraOptions& options) {
+    return std::make_unique<V4l2Camera>(options);
 }
 
 void yuyv_to_rgb(const uint8_t* yuyv, int width, int height, size_t stride, uint8_t* rgb) {

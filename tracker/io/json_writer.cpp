@@ -1,5 +1,6 @@
 #include "tracker/io/json_writer.h"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 
@@ -21,6 +22,24 @@ std::string json_string(const std::string& s) {
     }
     return out + "\"";
 }
+
+namespace {
+
+template <class T>
+std::string shortest(T v) {
+    if (std::isnan(v)) return "nan";
+    if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+    char buf[64];
+    const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf, v);  // shortest round trip
+    return std::string(buf, r.ptr);
+}
+
+}  // namespace
+
+std::string shortest_text(double v) { return shortest(v); }
+std::string shortest_text(float v) { return shortest(v); }
+std::string json_shortest(double v) { return std::isfinite(v) ? shortest(v) : "null"; }
+std::string json_shortest(float v) { return std::isfinite(v) ? shortest(v) : "null"; }
 
 std::string json_number(double v, int digits) {
     if (!std::isfinite(v)) return "null";

@@ -38,17 +38,25 @@ void read_options_file(const std::string& path, TrackerOptions& opt) {
         if (!l.has_equals) throw std::runtime_error(where + "expected 'key = value', got '" + l.text + "'");
         const std::string& key = l.key;
         const std::string& value = l.value;
-        if (key != "odin_epsilon" && key != "exit_threshold" && key != "exit_window")
+        if (key != "odin_epsilon" && key != "exit_threshold" && key != "exit_window" && key != "exit_hold" &&
+            key != "exit_frames_on" && key != "exit_frames_off")
             throw std::runtime_error(where + "unknown key '" + key +
-                                     "' (known: odin_epsilon, exit_threshold, exit_window)");
+                                     "' (known: odin_epsilon, exit_threshold, exit_window, exit_hold, "
+                                     "exit_frames_on, exit_frames_off)");
         if (!seen.insert(key).second) throw std::runtime_error(where + "'" + key + "' is set twice");
         errno = 0;
         char* end = nullptr;
-        if (key == "exit_window") {
+        if (key == "exit_window" || key == "exit_hold" || key == "exit_frames_on" || key == "exit_frames_off") {
+            const long lo = key == "exit_hold" ? 0 : 1, hi = key == "exit_hold" ? 1 : (1 << 20);
             const long w = std::strtol(value.c_str(), &end, 10);
-            if (value.empty() || *end != '\0' || errno == ERANGE || w < 1 || w > (1 << 20))
-                throw std::runtime_error(where + "exit_window must be an integer in 1..1048576, got '" + value + "'");
-            opt.exit_window = static_cast<int>(w);
+            if (value.empty() || *end != '\0' || errno == ERANGE || w < lo || w > hi)
+                throw std::runtime_error(where + key + " must be an integer in " + std::to_string(lo) + ".." +
+                                         std::to_string(hi) + ", got '" + value + "'");
+            int& field = key == "exit_window" ? opt.exit_window
+                         : key == "exit_hold" ? opt.exit_hold
+                         : key == "exit_frames_on" ? opt.exit_frames_on
+                                                   : opt.exit_frames_off;
+            field = static_cast<int>(w);
             continue;
         }
         const double v = std::strtod(value.c_str(), &end);
@@ -72,6 +80,10 @@ void write_options_file(const std::string& path, const TrackerOptions& opt, cons
     out << "odin_epsilon = " << shortest(opt.epsilon) << "\n"
         << "exit_threshold = " << shortest(opt.exit_threshold) << "\n"
         << "exit_window = " << opt.exit_window << "\n";
+    // The tracker settings the values were chosen with, so track and eval run the same way.
+    if (opt.exit_hold >= 0) out << "exit_hold = " << opt.exit_hold << "\n";
+    if (opt.exit_frames_on != 1) out << "exit_frames_on = " << opt.exit_frames_on << "\n";
+    if (opt.exit_frames_off != 1) out << "exit_frames_off = " << opt.exit_frames_off << "\n";
     std::ofstream f(path, std::ios::trunc);
     f << out.str();
     f.flush();

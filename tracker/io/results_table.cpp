@@ -4,12 +4,14 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "tracker/io/json_writer.h"
+
 namespace exot {
 
 ResultsWriter::ResultsWriter(const std::string& path) : path_(path) {
     f_ = std::fopen(path.c_str(), "w");
     if (!f_) throw std::runtime_error(path + ": cannot create: " + std::strerror(errno));
-    std::fprintf(f_, "frame\tx\ty\tw\th\tconf\tscore\tscore_perturbed\tscore_avg\texit\tms\n");
+    std::fprintf(f_, "frame\tx\ty\tw\th\tconf\tscore\tscore_perturbed\tscore_avg\texit\tstate\tframes_since_measured\tms\n");
 }
 
 ResultsWriter::~ResultsWriter() {
@@ -17,21 +19,30 @@ ResultsWriter::~ResultsWriter() {
 }
 
 void ResultsWriter::write(const FrameResult& r) {
-    // %.9g keeps float32 values round-trip exact; boxes are doubles (%.17g).
-    std::fprintf(f_, "%d\t%.17g\t%.17g\t%.17g\t%.17g\t%.9g\t%.9g\t%.9g\t%.9g\t%d\t%.3f\n", r.frame, r.box.x, r.box.y,
-                 r.box.w, r.box.h, r.conf, r.score, r.score_perturbed, r.score_avg, r.exit ? 1 : 0, r.ms);
-    if (std::fflush(f_) != 0) throw std::runtime_error(path_ + ": write failed: " + std::strerror(errno));
+    // The shortest decimals that read back exactly; the initialisation frame has no scores (nan).
+    const bool scored = r.frame > 0;
+    auto score = [&](float v) { return scored ? shortest_text(v) : std::string("nan"); };
+    std::fprintf(f_, "%d\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%d\t%s\t%d\t%.3f\n", r.frame, shortest_text(r.box.x).c_str(),
+                 shortest_text(r.box.y).c_str(), shortest_text(r.box.w).c_str(), shortest_text(r.box.h).c_str(),
+                 score(r.conf).c_str(), score(r.score).c_str(), score(r.score_perturbed).c_str(),
+                 score(r.score_avg).c_str(), r.exit ? 1 : 0, track_state_name(r.state), r.frames_since_measured, r.ms);
+    if (std::ferror(f_) || std::fflush(f_) != 0) throw std::runtime_error(path_ + ": write failed: " + std::strerror(errno));
 }
 
 const char* frame_table_header() {
-    return "frame        x        y        w        h    conf    score  score_p  avg    exit      ms";
+    return "frame        x        y        w        h    conf    score  score_p  avg    exit  state      ms";
 }
 
 std::string format_frame_line(const FrameResult& r) {
     char buf[256];
-    std::snprintf(buf, sizeof buf, "%5d %8.1f %8.1f %8.1f %8.1f  %6.3f %8.3f %8.3f %6.3f  %4s %7.1f", r.frame, r.box.x,
-                  r.box.y, r.box.w, r.box.h, r.conf, r.score, r.score_perturbed, r.score_avg, r.exit ? "EXIT" : "-",
-                  r.ms);
+    if (r.frame == 0) {  // given, not scored
+        std::snprintf(buf, sizeof buf, "%5d %8.1f %8.1f %8.1f %8.1f  %6s %8s %8s %6s  %4s %-8s %7.1f", r.frame, r.box.x,
+                      r.box.y, r.box.w, r.box.h, "-", "-", "-", "-", "-", "init", r.ms);
+        return buf;
+    }
+    std::snprintf(buf, sizeof buf, "%5d %8.1f %8.1f %8.1f %8.1f  %6.3f %8.3f %8.3f %6.3f  %4s %-8s %7.1f", r.frame,
+                  r.box.x, r.box.y, r.box.w, r.box.h, r.conf, r.score, r.score_perturbed, r.score_avg,
+                  r.exit ? "EXIT" : "-", track_state_name(r.state), r.ms);
     return buf;
 }
 

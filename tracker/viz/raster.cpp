@@ -56,6 +56,22 @@ void draw_box(Image& im, const Box& b, Rgb c, int thickness) {
     fill_rect(im, std::max(x0, x1 - t), y0, x1, y1, c);
 }
 
+void draw_dashed_box(Image& im, const Box& b, Rgb c, int thickness, int dash) {
+    if (!std::isfinite(b.x) || !std::isfinite(b.y) || !std::isfinite(b.w) || !std::isfinite(b.h)) return;
+    const int t = std::max(1, thickness), d = std::max(1, dash);
+    const int x0 = floor_int(b.x), y0 = floor_int(b.y);
+    const int x1 = std::max(x0 + 1, floor_int(b.x + b.w)), y1 = std::max(y0 + 1, floor_int(b.y + b.h));
+    // Dashes of d pixels with gaps of d, starting at each corner.
+    for (int x = x0; x < x1; x += 2 * d) {
+        fill_rect(im, x, y0, std::min(x + d, x1), std::min(y1, y0 + t), c);
+        fill_rect(im, x, std::max(y0, y1 - t), std::min(x + d, x1), y1, c);
+    }
+    for (int y = y0; y < y1; y += 2 * d) {
+        fill_rect(im, x0, y, std::min(x1, x0 + t), std::min(y + d, y1), c);
+        fill_rect(im, std::max(x0, x1 - t), y, x1, std::min(y + d, y1), c);
+    }
+}
+
 void draw_line(Image& im, double x0, double y0, double x1, double y1, Rgb c, int thickness) {
     if (!std::isfinite(x0) || !std::isfinite(y0) || !std::isfinite(x1) || !std::isfinite(y1)) return;
     const int t = std::max(1, thickness);

@@ -1,6 +1,7 @@
 #include "tracker/viz/visualize.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
@@ -15,7 +16,7 @@ namespace exot {
 
 namespace {
 
-const Rgb kInView{40, 220, 60}, kExited{235, 40, 40}, kTruth{250, 220, 40};
+const Rgb kInView{40, 220, 60}, kHeld{255, 150, 20}, kExited{235, 40, 40}, kTruth{250, 220, 40};
 const Rgb kPanelText{255, 255, 255}, kPanel{0, 0, 0};
 
 std::string number(const char* label, double v) {
@@ -26,20 +27,31 @@ std::string number(const char* label, double v) {
 
 }  // namespace
 
-void annotate_frame(Image& frame, const FrameResult& r, const Box* ground_truth) {
+void annotate_frame(Image& frame, const FrameResult& r, const Box* ground_truth, double threshold) {
     if (frame.empty()) return;
     const int scale = std::max(1, std::min(frame.width, frame.height) / 360);
     if (ground_truth && box_present(*ground_truth)) draw_box(frame, *ground_truth, kTruth, scale);
-    const Rgb box_colour = r.exit ? kExited : kInView;
-    draw_box(frame, r.box, box_colour, 2 * scale);
+    const Rgb box_colour = r.state == TrackState::Exited ? kExited : r.state == TrackState::Held ? kHeld : kInView;
+    if (r.measured()) {
+        draw_box(frame, r.box, box_colour, 2 * scale);
+    } else {
+        // Not a measurement: where the target was last seen, dashed and labelled so.
+        draw_dashed_box(frame, r.box, box_colour, 2 * scale, 4 * scale);
+        const int lx = static_cast<int>(std::max(0.0, r.box.x));
+        const int ly = static_cast<int>(std::max(0.0, r.box.y + r.box.h + scale));
+        draw_label(frame, lx, std::min(ly, frame.height - text_height(scale)), "LAST SEEN", box_colour, kPanel, scale);
+    }
 
     std::string head = "FRAME " + std::to_string(r.frame);
     if (r.frame == 0) head += "  INIT";
-    else head += r.exit ? "  EXIT" : "  IN VIEW";
-    const std::string lines[3] = {head, number("CONF", r.conf) + "  " + number("AVG", r.score_avg),
+    else head += r.state == TrackState::Exited ? "  EXIT" : r.state == TrackState::Held ? "  HELD" : "  IN VIEW";
+    std::string avg = number("AVG", r.score_avg);
+    if (std::isfinite(threshold)) avg += "  " + number("PHI", threshold);
+    const std::string lines[3] = {head, number("CONF", r.conf) + "  " + avg,
                                   number("SCORE", r.score) + "  " + number("PERT", r.score_perturbed)};
+    const int n = r.frame == 0 ? 1 : 3;  // the initialisation frame has no scores
     int y = 2 * scale;
-    for (int i = 0; i < 3; ++i) {
+    for (int i = 0; i < n; ++i) {
         draw_label(frame, 2 * scale, y, lines[i], i == 0 ? box_colour : kPanelText, kPanel, scale);
         y += text_height(scale) + scale;
     }
@@ -69,15 +81,15 @@ Visualizer::Visualizer(const std::string& out, double fps) : out_(out), fps_(fps
 
 Visualizer::~Visualizer() = default;
 
-void Visualizer::add(const Image& frame, const FrameResult& r, const Box* ground_truth) {
+void Visualizer::add(const Image& frame, const FrameResult& r, const Box* ground_truth, double threshold) {
     Image im = frame;
-    annotate_frame(im, r, ground_truth);
+    annotate_frame(im, r, ground_truth, threshold);
     if (video_out_) {
         if (!video_) video_ = open_video_writer(out_, im.width, im.height, fps_);
         video_->write(im);
     } else {
         char name[32];
-        std::snprintf(name, sizeof name, "frame_%06d.png", r.frame);
+        std::snprintf(name, sizeof name, "frame_%06ld.png", pictures_++);
         write_png((std::filesystem::path(out_) / name).string(), im);
     }
     if (r.frame == 0) return;
