@@ -19,21 +19,22 @@ namespace {
 
 const char* kCalibrateUsage =
     "usage: exot calibrate --weights W.exot --data DIR [--data DIR ...] [--epsilons E1,E2,...] [--halve]\n"
-    "                      [--exit-window W] [--exit-hold 0|1] [--out options.txt] [--threads N]\n"
+    "                      [--exit-window W] [--exit-hold 0|1] [--target-tpr F] [--out options.txt] [--threads N]\n"
     "\n"
     "Each DIR is a sequence folder (frames in DIR/img/ or DIR itself, one x,y,w,h line per frame in\n"
     "groundtruth_rect.txt or groundtruth.txt; w or h <= 0, -1,-1,-1,-1 or NaN = target absent) or a\n"
     "TREK-150 root holding such folders (one level of grouping allowed). Every sequence is tracked from\n"
     "its first visible ground-truth box, with the tracker settings track and eval use: the weights\n"
     "file's exit_hold (the hold of the search state on frames scored below its exit_threshold)\n"
-    "unless --exit-hold 0|1 overrides it; the options file records the value.\n"
+    "unless --exit-hold 0|1 overrides it. The options file records exit_hold and, with the hold on,\n"
+    "hold_threshold = the threshold the hold compared with, so track and eval see the same frames.\n"
     "\n"
     "1. epsilon: for each value of --epsilons (default 0.0025,0.005,0.01,0.02,0.04,0.08) the mean of\n"
     "   S(x_hat) over the visible frames of each sequence, averaged over sequences; epsilon* = the\n"
     "   value with the highest mean (ODIN's rule; upstream's 'min of -max f'' is the same argmax).\n"
     "   Default: epsilon* is used as found. --halve divides it by 2 as upstream's run_epsilon does,\n"
     "   a heuristic of theirs that leaves the picked value untested; use it to reproduce upstream.\n"
-    "2. phi: with epsilon*, the largest threshold that keeps >= 95% of the visible frames' moving\n"
+    "2. phi: with epsilon*, the largest threshold that keeps >= 95% (--target-tpr) of the visible frames' moving\n"
     "   average of S(x_hat) (window --exit-window, default the weights file's) at or above it, so\n"
     "   the tracker (exit = average < phi) stays on the target in 95% of visible frames.\n"
     "3. reports AUROC and FPR at 95% TPR of per-frame S(x_hat), TPR/FPR of the moving average at\n"
@@ -53,7 +54,7 @@ std::string fmt(double v, const char* f = "%.4f") {
 }  // namespace
 
 int cmd_calibrate(int argc, char** argv) {
-    CliArgs a(argc, argv, {"weights", "data", "epsilons", "exit-window", "exit-hold", "out", "threads"}, {"halve", "help"});
+    CliArgs a(argc, argv, {"weights", "data", "epsilons", "exit-window", "exit-hold", "out", "threads", "target-tpr"}, {"halve", "help"});
     if (a.flag("help")) {
         std::puts(kCalibrateUsage);
         return 0;
@@ -70,6 +71,8 @@ int cmd_calibrate(int argc, char** argv) {
             if (e < 0) throw UsageError("--epsilons values must be >= 0, got " + fmt(e, "%g"));
     }
     const bool halve = a.flag("halve");
+    const double target_tpr = a.has("target-tpr") ? a.number("target-tpr", 0.95) : 0.95;
+    if (!(target_tpr > 0 && target_tpr <= 1)) throw UsageError("--target-tpr must be in (0, 1]");
     const int window_opt = a.integer("exit-window", -1, 1, 1 << 20);
     // The same tracker as track and eval: the file's exit_hold unless overridden (with the hold
     // on, the frames tracked depend on the file's exit_threshold, which the hold compares with).
@@ -111,7 +114,7 @@ int cmd_calibrate(int argc, char** argv) {
                     choice.best_epsilon / 2);
 
     const std::vector<SequenceScores>& final_runs = passes.at(choice.epsilon);
-    const ExitThresholdChoice t = choose_exit_threshold(final_runs);
+    const ExitThresholdChoice t = choose_exit_threshold(final_runs, target_tpr);
     std::printf("\nper sequence at epsilon* (upstream = lib/test/evaluation/tracker.py metric on per-frame S(x_hat)):\n");
     std::printf("%-32s %6s %6s %10s %8s %12s %12s %14s\n", "sequence", "frames", "absent", "mean S vis", "AUROC",
                 "FPR@95%TPR", "upstream AUC", "upstream thr");
@@ -123,9 +126,10 @@ int cmd_calibrate(int argc, char** argv) {
     }
 
     std::printf("\nall sequences pooled, epsilon* = %g, exit window %d:\n", choice.epsilon, window);
-    std::printf("  phi = %.6g: %s of visible frames' moving average >= phi (target 95%%); FPR at phi %s "
+    std::printf("  phi = %.6g: %s of visible frames' moving average >= phi (target %s); FPR at phi %s "
                 "(absent frames the tracker would still call visible)\n",
-                t.phi, fmt(t.at_phi.tpr * 100, "%.1f%%").c_str(), fmt(t.at_phi.fpr).c_str());
+                t.phi, fmt(t.at_phi.tpr * 100, "%.1f%%").c_str(), fmt(target_tpr * 100, "%.4g%%").c_str(),
+                fmt(t.at_phi.fpr).c_str());
     std::printf("  per-frame S(x_hat): AUROC %s, FPR at 95%% TPR %s (threshold %s)\n", fmt(t.auroc).c_str(),
                 fmt(t.at_tpr95.fpr).c_str(), fmt(t.at_tpr95.threshold, "%.6g").c_str());
     std::printf("  upstream's metric on the same frames (absent frames as its positives, frame order): AUROC %s, "
@@ -140,6 +144,10 @@ int cmd_calibrate(int argc, char** argv) {
         o.exit_threshold = t.phi;
         o.exit_window = window;
         o.exit_hold = hold;
+        // The hold compared with the file's threshold while the frames were tracked; keeping it
+        // there makes track and eval follow exactly the trajectories phi was placed on (holding
+        // at phi instead would change them, and phi with them).
+        if (hold) o.hold_threshold = weights->cfg.exit_threshold;
         char comment[512];
         std::snprintf(comment, sizeof comment,
                       "exot calibrate: %zu sequences, %zu frames (%zu absent)%s\n"
@@ -147,8 +155,8 @@ int cmd_calibrate(int argc, char** argv) {
                       seqs.size(), frames, frames - visible, halve ? ", epsilon halved" : "", fmt(t.auroc).c_str(),
                       fmt(t.at_tpr95.fpr).c_str(), fmt(t.at_phi.tpr).c_str(), fmt(t.at_phi.fpr).c_str());
         write_options_file(a.str("out"), o, comment);
-        std::printf("wrote %s (odin_epsilon, exit_threshold, exit_window, exit_hold) for 'exot track --config'\n",
-                    a.str("out").c_str());
+        std::printf("wrote %s (odin_epsilon, exit_threshold, exit_window, exit_hold%s) for 'exot track --config'\n",
+                    a.str("out").c_str(), hold ? ", hold_threshold" : "");
     }
     return 0;
 }

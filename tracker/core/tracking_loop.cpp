@@ -62,6 +62,7 @@ TrackingLoop::TrackingLoop(std::shared_ptr<const ExotWeights> weights, const Tra
     exit_ = ExitDecision(opt.exit_window >= 1 ? opt.exit_window : c.exit_window,
                          std::isnan(opt.exit_threshold) ? c.exit_threshold : opt.exit_threshold, opt.exit_frames_on,
                          opt.exit_frames_off);
+    hold_threshold_ = std::isnan(opt.hold_threshold) ? exit_.threshold() : opt.hold_threshold;
     if (const OodHead* ood = net_.ood_head(); ood && opt_.odin) {
         const OodHeadWeights& w = ood->weights();
         odin_grad_ = std::make_unique<OodGradient>(w, net_.gemm_kernels());
@@ -198,7 +199,7 @@ FrameResult TrackingLoop::step(const Image& frame, const Box& state, int rule) {
         // A box shrunk below 1/16 of the initial area is a sliver of a target leaving the view
         // (zoom changes alone stay far above that), not a position to re-centre on.
         const bool collapsed = r.box.w * r.box.h < init_box_.w * init_box_.h / 16.0;
-        if (exit_hold_ && !r.non_finite && (r.score_perturbed < exit_.threshold() || collapsed)) {
+        if (exit_hold_ && !r.non_finite && (r.score_perturbed < hold_threshold_ || collapsed)) {
             // Where the target was last seen, at its initial size: while it leaves the view its
             // visible part (and the predicted box, and with it the search region) shrinks to a
             // few pixels, from which a returning target could not be found again.

@@ -22,6 +22,7 @@ struct TrackerOptions {
     int exit_window = -1;       // moving-average frames; < 1: the file's default
     double exit_threshold = NAN;  // NaN: the file's default
     int exit_hold = -1;         // hold the search state on low-score frames: 0 off, 1 on, < 0 the file's default
+    double hold_threshold = NAN;  // the hold's threshold on the frame's score; NaN: the exit threshold in effect
     bool odin = true;           // run the perturbation (otherwise score_perturbed = score)
     // Hysteresis of the exit flag (ExitDecision): consecutive frames below / above the
     // threshold before it goes up / down; < 1: 1 (frame by frame, as upstream).
@@ -121,6 +122,7 @@ private:
     TrackerOptions opt_;
     double epsilon_ = 0;
     bool exit_hold_ = false;
+    double hold_threshold_ = 0;
     ExitDecision exit_;
     Crop crop_;
     std::vector<uint8_t> feat_mask_;

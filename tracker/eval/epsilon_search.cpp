@@ -25,12 +25,14 @@ Pooled pool(const std::vector<SequenceScores>& runs) {
 }  // namespace
 
 EpsilonPasses::EpsilonPasses(std::shared_ptr<const ExotWeights> weights, std::string weights_name,
-                             const std::vector<Sequence>& sequences, int exit_window, int exit_hold)
+                             const std::vector<Sequence>& sequences, int exit_window, int exit_hold,
+                             double exit_threshold)
     : weights_(std::move(weights)),
       weights_name_(std::move(weights_name)),
       sequences_(sequences),
       exit_window_(exit_window),
-      exit_hold_(exit_hold) {}
+      exit_hold_(exit_hold),
+      exit_threshold_(exit_threshold) {}
 
 const std::vector<SequenceScores>& EpsilonPasses::at(double epsilon) {
     auto it = passes_.find(epsilon);
@@ -39,6 +41,7 @@ const std::vector<SequenceScores>& EpsilonPasses::at(double epsilon) {
     o.epsilon = epsilon;
     o.exit_window = exit_window_;
     o.exit_hold = exit_hold_;
+    o.exit_threshold = exit_threshold_;
     TrackingLoop tracker(weights_, o);
     if (!tracker.exit_aware())
         throw std::runtime_error(weights_name_ + ": the weights have no OOD head; there is no exit score to calibrate");

@@ -4,6 +4,8 @@
 // chosen pass and how well it separates visible from absent frames.
 #pragma once
 
+#include <cmath>
+
 #include <map>
 #include <memory>
 #include <string>
@@ -18,9 +20,11 @@ namespace exot {
 // Tracking passes, one per epsilon, each run once on first request.
 class EpsilonPasses {
 public:
-    // `weights_name` names the weights in messages. exit_window and exit_hold as TrackerOptions.
+    // `weights_name` names the weights in messages. exit_window, exit_hold and exit_threshold
+    // (which the hold compares with; NaN: the file's) as TrackerOptions.
     EpsilonPasses(std::shared_ptr<const ExotWeights> weights, std::string weights_name,
-                  const std::vector<Sequence>& sequences, int exit_window, int exit_hold);
+                  const std::vector<Sequence>& sequences, int exit_window, int exit_hold,
+                  double exit_threshold = NAN);
 
     // The exit scores of every sequence tracked with `epsilon`, in sequence order. Throws
     // std::runtime_error when the weights have no OOD head.
@@ -31,6 +35,7 @@ private:
     std::string weights_name_;
     const std::vector<Sequence>& sequences_;
     int exit_window_, exit_hold_;
+    double exit_threshold_;
     std::map<double, std::vector<SequenceScores>> passes_;
 };
 

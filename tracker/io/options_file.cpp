@@ -39,10 +39,10 @@ void read_options_file(const std::string& path, TrackerOptions& opt) {
         const std::string& key = l.key;
         const std::string& value = l.value;
         if (key != "odin_epsilon" && key != "exit_threshold" && key != "exit_window" && key != "exit_hold" &&
-            key != "exit_frames_on" && key != "exit_frames_off")
+            key != "exit_frames_on" && key != "exit_frames_off" && key != "hold_threshold")
             throw std::runtime_error(where + "unknown key '" + key +
                                      "' (known: odin_epsilon, exit_threshold, exit_window, exit_hold, "
-                                     "exit_frames_on, exit_frames_off)");
+                                     "exit_frames_on, exit_frames_off, hold_threshold)");
         if (!seen.insert(key).second) throw std::runtime_error(where + "'" + key + "' is set twice");
         errno = 0;
         char* end = nullptr;
@@ -65,6 +65,8 @@ void read_options_file(const std::string& path, TrackerOptions& opt) {
         if (key == "odin_epsilon") {
             if (v < 0) throw std::runtime_error(where + "odin_epsilon must be >= 0, got '" + value + "'");
             opt.epsilon = v;
+        } else if (key == "hold_threshold") {
+            opt.hold_threshold = v;
         } else {
             opt.exit_threshold = v;
         }
@@ -82,6 +84,7 @@ void write_options_file(const std::string& path, const TrackerOptions& opt, cons
         << "exit_window = " << opt.exit_window << "\n";
     // The tracker settings the values were chosen with, so track and eval run the same way.
     if (opt.exit_hold >= 0) out << "exit_hold = " << opt.exit_hold << "\n";
+    if (std::isfinite(opt.hold_threshold)) out << "hold_threshold = " << shortest(opt.hold_threshold) << "\n";
     if (opt.exit_frames_on != 1) out << "exit_frames_on = " << opt.exit_frames_on << "\n";
     if (opt.exit_frames_off != 1) out << "exit_frames_off = " << opt.exit_frames_off << "\n";
     std::ofstream f(path, std::ios::trunc);

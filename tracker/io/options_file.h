@@ -5,6 +5,7 @@
 //     exit_threshold = 0.61     # phi: exit when the moving average of S(x_hat) < phi
 //     exit_window = 20          # frames in the moving average (>= 1)
 //     exit_hold = 1             # hold the search state on low-score frames (0 or 1)
+//     hold_threshold = -1.4     # the hold's threshold on the frame's score (default: exit_threshold)
 //     exit_frames_on = 1        # hysteresis: frames below phi before the exit flag goes up (>= 1)
 //     exit_frames_off = 1       #             frames at or above phi before it goes down (>= 1)
 //

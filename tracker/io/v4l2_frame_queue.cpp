@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
@@ -18,9 +19,11 @@ DequeuedBuffer dequeue_frame(V4l2Device& dev, bool latest, int timeout_ms, const
         const int r = dev.wait(timeout_ms);
         if (r < 0 && errno == EINTR) continue;
         if (r < 0) fail("waiting for a frame failed");
-        if (r == 0)
-            throw std::runtime_error(label + ": the camera delivered no frame within " +
-                                     std::to_string(timeout_ms / 1000.0).substr(0, 4) + " s");
+        if (r == 0) {
+            char s[32];
+            std::snprintf(s, sizeof s, "%g", timeout_ms / 1000.0);
+            throw std::runtime_error(label + ": the camera delivered no frame within " + s + " s");
+        }
         if (dev.dequeue(got.buf) == 0) break;
         if (errno != EAGAIN) fail("cannot dequeue a frame");
     }
