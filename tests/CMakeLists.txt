@@ -59,6 +59,11 @@ foreach(src ${FIXTURE_TESTS})
     ENVIRONMENT "EXOT_BIN=$<TARGET_FILE:exot>")
 endforeach()
 
+# test_robot_example runs the in-tree build of examples/robot_example.
+if(TARGET robot_example AND TARGET test_robot_example)
+  add_dependencies(test_robot_example robot_example)
+endif()
+
 # test_resize compares the OpenCV-free resize and crop with OpenCV itself (Debian:
 # libopencv-core-dev, libopencv-imgproc-dev; tools/setup_debian.sh installs them).
 find_path(OPENCV_INCLUDE opencv2/imgproc.hpp PATHS /usr/include/opencv4 REQUIRED)

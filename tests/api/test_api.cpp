@@ -67,8 +67,15 @@ void check_same(const api::TrackOutput& o, const exot::FrameResult& r, int w, in
     CHECK(o.score_avg == r.score_avg);
     CHECK(o.exit == r.exit);
     CHECK(o.non_finite == r.non_finite);
-    CHECK(o.center_offset_x == doctest::Approx(r.box.x + r.box.w / 2 - w / 2.0));
-    CHECK(o.center_offset_y == doctest::Approx(r.box.y + r.box.h / 2 - h / 2.0));
+    CHECK(static_cast<int>(o.state) == static_cast<int>(r.state));
+    CHECK(o.frames_since_measured == r.frames_since_measured);
+    if (o.state == api::TrackState::Tracking) {
+        CHECK(o.center_offset_x == doctest::Approx(r.box.x + r.box.w / 2 - w / 2.0));
+        CHECK(o.center_offset_y == doctest::Approx(r.box.y + r.box.h / 2 - h / 2.0));
+    } else {
+        CHECK(std::isnan(o.center_offset_x));
+        CHECK(std::isnan(o.center_offset_y));
+    }
     CHECK(o.ms > 0);
 }
 
@@ -287,4 +294,71 @@ TEST_CASE("Model::load with Precision::BF16: tracks where the CPU has AVX512_BF1
         // feature) is close. Later crops follow each precision's own boxes.
         if (i == 1) CHECK(std::fabs(o.score - reference()[0].score) <= 0.02f * std::max(1.f, std::fabs(reference()[0].score)));
     }
+}
+
+TEST_CASE("robot loop API: state, offsets only when measured, capture time returned, metric offset, size check") {
+    auto model = api::Model::load(tiny());
+    api::Options opt;
+    opt.exit_hold = 1;
+    opt.exit_threshold = 1.3;  // inside the clip's score range: tracking, held and exited frames
+    opt.exit_window = 3;
+    opt.camera.fx = 400;
+    opt.camera.fy = 300;
+    opt.camera.cx = 150;
+    opt.camera.cy = 110;
+    opt.camera.depth_m = 0.8;
+    api::Tracker t(model, opt);
+    t.init(clip()[0].view(), kInit);
+    const auto paths = exot::list_frames(exot_test::demo_clip_dir());
+    int states[3] = {0, 0, 0}, edges = 0;
+    double prev_done = 0;
+    for (size_t i = 1; i < paths.size(); ++i) {
+        const api::Image im = api::load_image(paths[i]);
+        const double t_cap = 1000.0 + static_cast<double>(i);
+        const api::TrackOutput o = t.track(im.view(), t_cap);
+        INFO("frame " << o.frame);
+        ++states[static_cast<int>(o.state)];
+        edges += o.exit_event + o.return_event;
+        CHECK(o.t_capture == t_cap);
+        CHECK(o.t_done > prev_done);
+        prev_done = o.t_done;
+        CHECK(o.t_done_wall > 1.7e9);
+        CHECK(o.ms >= o.ms_network);
+        CHECK(o.width == 320);
+        CHECK(o.height == 240);
+        CHECK(o.has_offset_m);
+        CHECK((o.state == api::TrackState::Exited) == o.exit);
+        if (o.state == api::TrackState::Tracking) {
+            CHECK(o.frames_since_measured == 0);
+            CHECK(o.offset_m_x == doctest::Approx((o.box.x + o.box.w / 2 - 150) * 0.8 / 400));
+            CHECK(o.offset_m_y == doctest::Approx((o.box.y + o.box.h / 2 - 110) * 0.8 / 300));
+            CHECK(std::isfinite(o.center_offset_x));
+        } else {
+            CHECK(o.frames_since_measured > 0);
+            CHECK(std::isnan(o.offset_m_x));
+            CHECK(std::isnan(o.center_offset_x));
+        }
+    }
+    MESSAGE("tracking " << states[0] << ", held " << states[1] << ", exited " << states[2] << ", edges " << edges);
+    CHECK(states[0] > 0);
+    CHECK(states[1] + states[2] > 0);
+    CHECK(edges > 0);
+    // No capture time given: NaN back.
+    CHECK(std::isnan(t.track(clip()[1].view()).t_capture));
+    // A frame of another size: std::invalid_argument naming both sizes.
+    api::Image small;
+    small.width = 100;
+    small.height = 80;
+    small.rgb.assign(100 * 80 * 3, 7);
+    const std::string e = exot_test::error_of<std::invalid_argument>([&] { t.track(small.view()); });
+    CHECK(exot_test::contains(e, "frame is 100x80, the tracker was initialised on a 320x240 frame"));
+    // Bad options.
+    api::Options bad;
+    bad.exit_frames_on = 0;
+    CHECK_THROWS_AS(api::Tracker(model, bad), std::invalid_argument);
+    bad = api::Options();
+    bad.camera.fx = 400;
+    bad.camera.fy = 400;
+    CHECK_THROWS_AS(api::Tracker(model, bad), std::invalid_argument);  // no depth, no scale
+    CHECK(std::string(api::track_state_name(api::TrackState::Held)) == "held");
 }

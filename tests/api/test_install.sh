@@ -37,5 +37,5 @@ echo "$out" | tail -3
 echo "$out" | grep -q "^done: 39 frames tracked" || { echo "unexpected example output"; echo "$out"; exit 1; }
 # The installed command-line tool runs too.
 "$prefix/bin/exot" track --weights "$model" --frames "$src/data/demo_clip" --max-frames 3 --jsonl --threads 1 \
-  2>/dev/null | wc -l | grep -qx 3 || { echo "installed exot track failed"; exit 1; }
+  2>/dev/null | grep -vc '"event"' | grep -qx 3 || { echo "installed exot track failed"; exit 1; }
 echo "install test: ok ($prefix)"
