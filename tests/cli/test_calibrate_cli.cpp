@@ -93,6 +93,10 @@ TEST_CASE("calibrate writes the options file and track --config applies it") {
     CHECK((o.epsilon == 0.01 || o.epsilon == 0.02));
     CHECK(o.exit_window == 5);
     REQUIRE(std::isfinite(o.exit_threshold));
+    // The tracker settings it ran with: the file's exit_hold (the tiny model's: off), recorded.
+    CHECK(contains(out, "tracker settings: exit_hold 0 (the weights file's)"));
+    CHECK(o.exit_hold == 0);
+    CHECK(std::isnan(o.hold_threshold));
 
     // track picks every value up ...
     const std::string res = scratch.path() + "/results.tsv";
@@ -119,6 +123,43 @@ TEST_CASE("calibrate writes the options file and track --config applies it") {
     rc = run_exot(track + " --exit-threshold 0.5 --exit-window 3 --epsilon 0.04", &out);
     REQUIRE(rc == 0);
     CHECK(contains(out, "exit decision: epsilon 0.04, moving average over 3 frames, exit below 0.5"));
+}
+
+TEST_CASE("calibrate with the hold: phi is placed on the frames track --config then follows") {
+    const std::string seq = make_sequence(), cfg = scratch.path() + "/options_hold.txt";
+    std::string out;
+    int rc = run_exot("calibrate --weights " + quoted(tiny_weights_path()) + " --data " + quoted(seq) +
+                          " --epsilons 0.02 --exit-window 5 --exit-hold 1 --threads 1 --out " + quoted(cfg),
+                      &out);
+    INFO(out);
+    REQUIRE(rc == 0);
+    CHECK(contains(out, "tracker settings: exit_hold 1 (--exit-hold)"));
+    exot::TrackerOptions o;
+    exot::read_options_file(cfg, o);
+    CHECK(o.exit_hold == 1);
+    REQUIRE(std::isfinite(o.hold_threshold));
+    CHECK(o.hold_threshold == exot::ExotWeights::load(tiny_weights_path())->cfg.exit_threshold);
+    // The boxes with the options file are those of the hold at the file's threshold, which
+    // calibrate tracked: phi changes the exit flag only.
+    const std::string base = "track --weights " + quoted(tiny_weights_path()) + " --frames " + quoted(seq) + " --init " +
+                             std::to_string(object_x(0)) + "," + std::to_string(object_y(0)) +
+                             ",24,24 --threads 1 --quiet --epsilon 0.02 --exit-window 5 --out ";
+    const std::string a = scratch.path() + "/hold_cfg.tsv", b = scratch.path() + "/hold_file.tsv";
+    REQUIRE(run_exot(base + quoted(a) + " --config " + quoted(cfg), &out) == 0);
+    REQUIRE(run_exot(base + quoted(b) + " --exit-hold 1", &out) == 0);
+    auto boxes = [](const std::string& path) {
+        std::ifstream f(path);
+        std::vector<std::string> rows;
+        for (std::string l; std::getline(f, l);) {
+            std::istringstream ss(l);
+            std::string c, row;
+            for (int k = 0; k < 5 && std::getline(ss, c, '\t'); ++k) row += c + " ";
+            rows.push_back(row);
+        }
+        return rows;
+    };
+    CHECK(boxes(a) == boxes(b));
+    CHECK(boxes(a).size() == size_t(kFrames) + 1);
 }
 
 TEST_CASE("calibrate --halve halves the best epsilon; --data repeats") {
@@ -156,6 +197,8 @@ TEST_CASE("calibrate and track --config reject bad input") {
     CHECK(contains(out, "folder not found"));
     CHECK(run_exot("calibrate --help", &out) == 0);
     CHECK(contains(out, "--halve"));
+    CHECK_FALSE(contains(out, "convert"));  // a robot PC has no Python converter to rerun
+    CHECK(contains(out, "hold_threshold"));
 
     const std::string track = "track" + w + " --frames " + quoted(seq) + " --init 20,40,24,24 --quiet --out " +
                               quoted(scratch.path() + "/r.tsv");

@@ -63,6 +63,33 @@ TEST_CASE("options file: write then read gives the same values") {
     CHECK_THROWS_AS(write_options_file(p, unset), std::invalid_argument);
 }
 
+TEST_CASE("options file: the tracker settings calibrate records (hold, hold threshold, hysteresis) round trip") {
+    TrackerOptions o;
+    o.epsilon = 0.08;
+    o.exit_threshold = -0.733301680535078;
+    o.exit_window = 8;
+    o.exit_hold = 1;
+    o.hold_threshold = -1.4379124343395233;
+    o.exit_frames_on = 2;
+    o.exit_frames_off = 3;
+    const std::string p = path_for("settings");
+    write_options_file(p, o);
+    std::ifstream f(p);
+    const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    CHECK(text == "odin_epsilon = 0.08\nexit_threshold = -0.733301680535078\nexit_window = 8\nexit_hold = 1\n"
+                  "hold_threshold = -1.4379124343395233\nexit_frames_on = 2\nexit_frames_off = 3\n");
+    TrackerOptions r;
+    read_options_file(p, r);
+    CHECK(r.exit_hold == 1);
+    CHECK(r.hold_threshold == o.hold_threshold);
+    CHECK(r.exit_frames_on == 2);
+    CHECK(r.exit_frames_off == 3);
+    std::remove(p.c_str());
+    CHECK(exot_test::contains(error_of(write_text("hold2", "exit_hold = 2\n")), "exit_hold must be an integer in 0..1"));
+    CHECK(exot_test::contains(error_of(write_text("on0", "exit_frames_on = 0\n")), "exit_frames_on must be an integer in 1.."));
+    CHECK(exot_test::contains(error_of(write_text("holdnan", "hold_threshold = nan\n")), "must be a finite number"));
+}
+
 TEST_CASE("options file: comments, blanks, spacing; missing keys keep the caller's values") {
     const std::string p = write_text("partial", "# header\n\n   exit_threshold=0.5   # trailing comment\n\t\n");
     TrackerOptions o;

@@ -29,7 +29,8 @@ namespace {
 const char* kEvalUsage =
     "usage: exot eval --weights W.exot --dataset trek150|rmot --root DIR --out DIR [--sequences LIST]\n"
     "                 [--jobs N] [--json FILE] [--upstream-compatible] [--threads N] [--config OPTIONS.txt]\n"
-    "                 [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--exit-hold 0|1] [--exit-frames-on N] [--exit-frames-off N] [--no-odin]\n"
+    "                 [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--exit-hold 0|1] [--no-odin]\n"
+    "                 [--exit-frames-on N] [--exit-frames-off N]\n"
     "                 [--no-plots] [--resume]\n"
     "\n"
     "Tracks every sequence from its first visible ground-truth box and writes, per sequence,\n"
@@ -41,6 +42,8 @@ const char* kEvalUsage =
     "--dataset rmot: a root with auto/ and human/ folders is evaluated as both splits (OUT/auto, OUT/human).\n"
     "--sequences a,b,... or @FILE (one name per line): only those sequences.\n"
     "--jobs N: N child processes, each with --threads / N threads.\n"
+    "--exit-frames-on/--exit-frames-off N: hysteresis of the exit flag (frames below / at or above phi\n"
+    "before it goes up / down; default 1, 1).\n"
     "--json FILE: the summary, overall and per sequence (fractions in 0..1).\n"
     "--resume: keep the sequences that already have complete results in OUT (the toolkits' 'found\n"
     "results, skipping'), track only the others; the summary covers all.\n"

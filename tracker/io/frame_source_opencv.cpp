@@ -117,6 +117,11 @@ public:
         cap_.set(cv::CAP_PROP_FRAME_WIDTH, o.width);
         cap_.set(cv::CAP_PROP_FRAME_HEIGHT, o.height);
         if (o.fps > 0) cap_.set(cv::CAP_PROP_FPS, o.fps);
+        // Read once here: the capture is the reader thread's from now on.
+        backend_ = cap_.getBackendName();
+        width_ = static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_WIDTH));
+        height_ = static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_HEIGHT));
+        fps_ = cap_.get(cv::CAP_PROP_FPS);
         if (latest_) reader_ = std::thread([this] { read_loop(); });
     }
 
@@ -156,10 +161,8 @@ public:
     }
 
     std::string describe() const override {
-        return "camera " + dev_ + " (OpenCV " + cap_.getBackendName() + ", " +
-               std::to_string(static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_WIDTH))) + "x" +
-               std::to_string(static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_HEIGHT))) +
-               (latest_ ? ", latest frame)" : ", every frame)");
+        return "camera " + dev_ + " (OpenCV " + backend_ + ", " + std::to_string(width_) + "x" +
+               std::to_string(height_) + (latest_ ? ", latest frame)" : ", every frame)");
     }
 
     bool live() const override { return true; }
@@ -169,10 +172,7 @@ public:
         return dropped_;
     }
 
-    double fps() const override {
-        const double f = cap_.get(cv::CAP_PROP_FPS);
-        return f > 0 ? f : 0;
-    }
+    double fps() const override { return fps_ > 0 ? fps_ : 0; }
 
 private:
     void read_loop() {
@@ -198,8 +198,10 @@ private:
         }
     }
 
-    std::string dev_, name_;
+    std::string dev_, name_, backend_;
     bool latest_;
+    int width_ = 0, height_ = 0;
+    double fps_ = 0;
     cv::VideoCapture cap_;
     long count_ = 0;
     double capture_time_ = NAN;
