@@ -54,5 +54,5 @@ no_times() { sed -E 's/[0-9.]+ ms/T ms/g'; }  # the same output but for the timi
 
 # The installed command-line tool runs too.
 "$prefix/bin/exot" track --weights "$model" --frames "$src/data/demo_clip" --max-frames 3 --jsonl --threads 1 \
-  2>/dev/null | wc -l | grep -qx 3 || { echo "installed exot track failed"; exit 1; }
+  2>/dev/null | grep -vc '"event"' | grep -qx 3 || { echo "installed exot track failed"; exit 1; }
 echo "install test: ok ($prefix)"

@@ -38,6 +38,7 @@ const char* kEvalUsage =
     "                 [--jobs N] [--json FILE] [--upstream-compatible] [--threads N] [--config OPTIONS.txt]\n"
     "                 [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--exit-hold 0|1] [--no-odin]\n"
     "                 [--no-plots] [--resume] [--shard K/N] [--sweep KEY=V1,V2,...]...\n"
+    "                 [--exit-frames-on N] [--exit-frames-off N]\n"
     "       exot eval --merge OUT --dataset trek150|rmot --root DIR [--weights W.exot and settings]\n"
     "                 [--sequences LIST] [--json FILE] [--upstream-compatible] [--no-plots] [--sweep ...]\n"
     "                 [SHARD_OUT ...]\n"
@@ -52,6 +53,8 @@ const char* kEvalUsage =
     "--dataset rmot: a root with auto/ and human/ folders is evaluated as both splits (OUT/auto, OUT/human).\n"
     "--sequences a,b,... or @FILE (one name per line): only those sequences.\n"
     "--jobs N: N child processes, each with --threads / N threads.\n"
+    "--exit-frames-on/--exit-frames-off N: hysteresis of the exit flag (frames below / at or above phi\n"
+    "before it goes up / down; default 1, 1).\n"
     "--json FILE: the summary, overall and per sequence (fractions in 0..1).\n"
     "--resume: keep the sequences that already have complete results in OUT made with the same weights file\n"
     "(its bytes) and settings; track the others, and those made otherwise again (said on stderr).\n"
@@ -109,7 +112,11 @@ void track(const EvalContext& c, const TrackerOptions& opt, std::vector<Sequence
         std::vector<std::string> base = {"eval", "--weights", c.weights_path, "--dataset", benchmark_name(c.bench),
                                          "--weights-fingerprint", c.weights_fp, "--epsilon", exact(r.epsilon),
                                          "--exit-window", std::to_string(r.exit_window), "--exit-threshold",
-                                         exact(r.exit_threshold), "--exit-hold", r.exit_hold ? "1" : "0"};
+                                         exact(r.exit_threshold), "--exit-hold", r.exit_hold ? "1" : "0",
+                                         "--exit-frames-on", std::to_string(r.exit_frames_on),
+                                         "--exit-frames-off", std::to_string(r.exit_frames_off)};
+        // The options file may set hold_threshold, which has no flag; the flags above override the rest.
+        if (a.has("config")) base.push_back("--config"), base.push_back(a.str("config"));
         if (!r.odin) base.push_back("--no-odin");
         run_jobs_in_children(base, work, n_jobs, c.threads, out);
     }
@@ -127,7 +134,7 @@ int cmd_eval(int argc, char** argv) {
     CliArgs a(argc, argv,
               {"weights", "dataset", "root", "out", "sequences", "jobs", "json", "threads", "config", "epsilon",
                "exit-window", "exit-threshold", "exit-hold", "progress-file", "shard", "merge", "sweep",
-               "weights-fingerprint"},
+               "weights-fingerprint", "exit-frames-on", "exit-frames-off"},
               {"upstream-compatible", "no-plots", "no-odin", "resume", "child", "help"});
     if (a.flag("help")) {
         std::puts(kEvalUsage);

@@ -44,6 +44,15 @@ bool ood_finite(const OodHead& head) {
 
 }  // namespace
 
+const char* track_state_name(TrackState s) {
+    switch (s) {
+        case TrackState::Tracking: return "tracking";
+        case TrackState::Held: return "held";
+        case TrackState::Exited: return "exited";
+    }
+    return "?";
+}
+
 ResolvedSettings resolve_settings(const ExotConfig& c, const TrackerOptions& opt) {
     ResolvedSettings r;
     r.epsilon = opt.epsilon >= 0 ? opt.epsilon : c.odin_epsilon;
@@ -51,6 +60,9 @@ ResolvedSettings resolve_settings(const ExotConfig& c, const TrackerOptions& opt
     r.exit_threshold = std::isnan(opt.exit_threshold) ? c.exit_threshold : opt.exit_threshold;
     r.exit_hold = opt.exit_hold >= 0 ? opt.exit_hold == 1 : c.exit_hold;
     r.odin = opt.odin;
+    r.exit_frames_on = opt.exit_frames_on;
+    r.exit_frames_off = opt.exit_frames_off;
+    r.hold_threshold = std::isnan(opt.hold_threshold) ? r.exit_threshold : opt.hold_threshold;
     return r;
 }
 
@@ -60,7 +72,8 @@ TrackingLoop::TrackingLoop(std::shared_ptr<const ExotWeights> weights, const Tra
     const ResolvedSettings r = resolve_settings(net_.config(), opt);
     epsilon_ = r.epsilon;
     exit_hold_ = r.exit_hold;
-    exit_ = ExitDecision(r.exit_window, r.exit_threshold);
+    exit_ = ExitDecision(r.exit_window, r.exit_threshold, r.exit_frames_on, r.exit_frames_off);
+    hold_threshold_ = r.hold_threshold;
     if (const OodHead* ood = net_.ood_head(); ood && opt_.odin) {
         const OodHeadWeights& w = ood->weights();
         odin_grad_ = std::make_unique<OodGradient>(w, net_.gemm_kernels());
@@ -115,10 +128,16 @@ FrameResult TrackingLoop::initialize(const Image& frame, const Box& box) {
     set_template(frame, box, 1);
     state_ = box;
     init_box_ = box;
+    init_width_ = frame.width;
+    init_height_ = frame.height;
     frame_id_ = 0;
+    frames_since_measured_ = 0;
+    exit_flag_ = false;
     exit_.reset();
     initialized_ = true;
     FrameResult r;
+    r.width = frame.width;
+    r.height = frame.height;
     r.box = box;
     r.crop_state = box;
     r.conf = 1;
@@ -135,6 +154,10 @@ FrameResult TrackingLoop::track_from(const Image& frame, const Box& state, bool 
 FrameResult TrackingLoop::step(const Image& frame, const Box& state, int rule) {
     if (!initialized_) throw std::logic_error("track() before initialize()");
     if (frame.empty()) throw std::invalid_argument("frame is empty");
+    if (frame.width != init_width_ || frame.height != init_height_)
+        throw std::invalid_argument("frame is " + std::to_string(frame.width) + "x" + std::to_string(frame.height) +
+                                    ", the tracker was initialised on a " + std::to_string(init_width_) + "x" +
+                                    std::to_string(init_height_) + " frame (initialise again for a new size)");
     check_box(state);
     const auto t0 = std::chrono::steady_clock::now();
     const ExotConfig& c = net_.config();
@@ -187,7 +210,7 @@ FrameResult TrackingLoop::step(const Image& frame, const Box& state, int rule) {
         // A box shrunk below 1/16 of the initial area is a sliver of a target leaving the view
         // (zoom changes alone stay far above that), not a position to re-centre on.
         const bool collapsed = r.box.w * r.box.h < init_box_.w * init_box_.h / 16.0;
-        if (exit_hold_ && !r.non_finite && (r.score_perturbed < exit_.threshold() || collapsed)) {
+        if (exit_hold_ && !r.non_finite && (r.score_perturbed < hold_threshold_ || collapsed)) {
             // Where the target was last seen, at its initial size: while it leaves the view its
             // visible part (and the predicted box, and with it the search region) shrinks to a
             // few pixels, from which a returning target could not be found again.
@@ -198,6 +221,15 @@ FrameResult TrackingLoop::step(const Image& frame, const Box& state, int rule) {
         }
     }
     state_ = r.box;
+    r.width = frame.width;
+    r.height = frame.height;
+    if (r.exit) r.state = TrackState::Exited;
+    else if (r.held || r.non_finite) r.state = TrackState::Held;
+    frames_since_measured_ = r.measured() ? 0 : frames_since_measured_ + 1;
+    r.frames_since_measured = frames_since_measured_;
+    r.exit_event = r.exit && !exit_flag_;
+    r.return_event = !r.exit && exit_flag_;
+    exit_flag_ = r.exit;
     // A forced update (replay, bench) happens even on a held frame; the confidence rule does not.
     const bool update = !r.non_finite &&
                         (rule == kUpdateForced ||

@@ -57,7 +57,9 @@ std::string fingerprint_words(const RunFingerprint& f) {
     const ResolvedSettings& s = f.settings;
     return "odin_epsilon=" + shortest(s.epsilon) + " exit_window=" + std::to_string(s.exit_window) +
            " exit_threshold=" + shortest(s.exit_threshold) + " exit_hold=" + (s.exit_hold ? "1" : "0") +
-           " odin=" + (s.odin ? "1" : "0") + " weights=" + (f.weights.empty() ? "unknown" : f.weights);
+           " odin=" + (s.odin ? "1" : "0") + " exit_frames_on=" + std::to_string(s.exit_frames_on) +
+           " exit_frames_off=" + std::to_string(s.exit_frames_off) + " hold_threshold=" + shortest(s.hold_threshold) +
+           " weights=" + (f.weights.empty() ? "unknown" : f.weights);
 }
 
 RunFingerprint parse_fingerprint(const std::vector<std::pair<std::string, std::string>>& words) {
@@ -77,8 +79,14 @@ RunFingerprint parse_fingerprint(const std::vector<std::pair<std::string, std::s
             f.settings.odin = v != 0, seen |= 16;
         else if (key == "weights")
             f.weights = value == "unknown" ? "" : value, seen |= 32;
+        else if (key == "exit_frames_on")
+            f.settings.exit_frames_on = static_cast<int>(v), seen |= 64;
+        else if (key == "exit_frames_off")
+            f.settings.exit_frames_off = static_cast<int>(v), seen |= 128;
+        else if (key == "hold_threshold")
+            f.settings.hold_threshold = v, seen |= 256;
     }
-    f.recorded = seen == 63 && !f.weights.empty();
+    f.recorded = seen == 511 && !f.weights.empty();
     return f;
 }
 
@@ -95,6 +103,9 @@ std::string fingerprint_differences(const RunFingerprint& a, const RunFingerprin
     item("exit_threshold", shortest(s.exit_threshold), shortest(t.exit_threshold));
     item("exit_hold", s.exit_hold ? "1" : "0", t.exit_hold ? "1" : "0");
     item("odin", s.odin ? "1" : "0", t.odin ? "1" : "0");
+    item("exit_frames_on", std::to_string(s.exit_frames_on), std::to_string(t.exit_frames_on));
+    item("exit_frames_off", std::to_string(s.exit_frames_off), std::to_string(t.exit_frames_off));
+    item("hold_threshold", shortest(s.hold_threshold), shortest(t.hold_threshold));
     return o;
 }
 

@@ -26,7 +26,8 @@ std::string weights_fingerprint(const std::string& path);
 RunFingerprint run_fingerprint(const std::string& weights_fp, const ExotConfig& config, const TrackerOptions& opt);
 
 // The key=value words of the scores file's settings line: odin_epsilon, exit_window,
-// exit_threshold (shortest round-trip decimal), exit_hold, odin (0/1), weights.
+// exit_threshold (shortest round-trip decimal), exit_hold, odin (0/1), exit_frames_on,
+// exit_frames_off, hold_threshold, weights.
 std::string fingerprint_words(const RunFingerprint& f);
 // Reads them back from the key=value pairs of that line; `recorded` says whether all were there.
 RunFingerprint parse_fingerprint(const std::vector<std::pair<std::string, std::string>>& words);
