@@ -1,9 +1,11 @@
-// Mapping and validating a .exot file. Every read of the mapping below is preceded by a
-// bounds check against the file size, so a corrupt file can only produce an error message.
+// Reading and validating a .exot file. The file is read once into a private, 64-byte aligned
+// buffer: after the constructor nothing depends on the file, so replacing, truncating or
+// editing it while a tracker runs changes nothing (a shared mapping would give SIGBUS or
+// silently changed weights). Every read of the buffer below is preceded by a bounds check
+// against the file size, so a corrupt file can only produce an error message.
 #include "weights_format/weights_file.h"
 
 #include <fcntl.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -12,6 +14,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 
 namespace exot {
 namespace {
@@ -83,12 +86,36 @@ WeightsFile::WeightsFile(const std::string& path, const WeightsVerifyOptions& op
         ::close(fd);
         fail("file is empty");
     }
-    void* m = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
-    const int e = errno;
+    if (size_ > std::numeric_limits<size_t>::max() - kAlign) {
+        ::close(fd);
+        fail("file too large");
+    }
+    // Tensors are 64-byte aligned relative to the start, so the buffer must be too.
+    const size_t padded = (size_ + kAlign - 1) / kAlign * kAlign;
+    uint8_t* buf = static_cast<uint8_t*>(std::aligned_alloc(kAlign, padded));
+    if (!buf) {
+        ::close(fd);
+        fail("cannot allocate " + fmt_u64(size_) + " bytes");
+    }
+    map_ = buf;
+    size_t got = 0;
+    int err = 0;
+    while (got < size_) {
+        const ssize_t n = ::read(fd, buf + got, size_ - got);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) err = errno;
+        if (n <= 0) break;
+        got += static_cast<size_t>(n);
+    }
+    // A byte past the size stat gave: the file grew while it was read.
+    uint8_t extra;
+    const bool grew = err == 0 && got == size_ && ::read(fd, &extra, 1) > 0;
     ::close(fd);
-    if (m == MAP_FAILED) fail(std::string("cannot map: ") + std::strerror(e));
-    map_ = static_cast<const uint8_t*>(m);
-    mapped_ = true;
+    if (err != 0 || got != size_ || grew) {
+        release();
+        if (err != 0) fail(std::string("read error: ") + std::strerror(err));
+        fail("the file changed size while it was read (" + fmt_u64(size_) + " bytes at the start)");
+    }
     try {
         validate(opt);
     } catch (...) {
@@ -117,8 +144,7 @@ WeightsFile::WeightsFile(const void* bytes, size_t size, const std::string& name
 
 void WeightsFile::release() {
     if (!map_) return;
-    if (mapped_) ::munmap(const_cast<uint8_t*>(map_), size_);
-    else std::free(const_cast<uint8_t*>(map_));
+    std::free(const_cast<uint8_t*>(map_));
     map_ = nullptr;
 }
 
@@ -160,6 +186,8 @@ void WeightsFile::validate(const WeightsVerifyOptions& opt) {
     if (data_off % kAlign != 0) fail("data offset " + fmt_u64(data_off) + " is not 64-byte aligned");
     if (data_off < kHeaderSize || !fits(data_off, data_size, size_))
         fail("data section [" + fmt_u64(data_off) + ", +" + fmt_u64(data_size) + ") lies outside the file");
+    for (uint64_t i = 80; i < kHeaderSize; ++i)
+        if (map_[i] != 0) fail("reserved header byte " + fmt_u64(i) + " is not zero");
     if (crc32(map_ + cfg_off, cfg_size) != cfg_crc) fail("config checksum mismatch (corrupt config section)");
     if (crc32(map_ + tab_off, count * kEntrySize) != tab_crc) fail("tensor table checksum mismatch (corrupt table)");
 
@@ -172,6 +200,9 @@ void WeightsFile::validate(const WeightsVerifyOptions& opt) {
         TensorInfo t;
         const void* nul = std::memchr(e, '\0', kNameBytes);
         if (!nul) fail("tensor #" + fmt_u64(i) + ": name is not NUL-terminated");
+        // The name's padding is zero, as FORMAT.md says: bytes after the first NUL are not a second name.
+        for (const uint8_t* b = static_cast<const uint8_t*>(nul); b < e + kNameBytes; ++b)
+            if (*b != 0) fail("tensor #" + fmt_u64(i) + ": name padding is not zero");
         t.name.assign(reinterpret_cast<const char*>(e), static_cast<const uint8_t*>(nul) - e);
         const std::string who = "tensor '" + t.name + "'";
         if (t.name.empty()) fail("tensor #" + fmt_u64(i) + ": empty name");
@@ -198,6 +229,7 @@ void WeightsFile::validate(const WeightsVerifyOptions& opt) {
         t.offset = load<uint64_t>(e + 104);
         t.nbytes = load<uint64_t>(e + 112);
         t.crc32 = load<uint32_t>(e + 120);
+        if (load<uint32_t>(e + 124) != 0) fail(who + ": reserved field is not zero");
         if (t.nbytes != numel * dtype_size(t.dtype))
             fail(who + ": byte size " + fmt_u64(t.nbytes) + " does not match shape " + std::to_string(numel) +
                  " x " + dtype_name(t.dtype));

@@ -1,5 +1,6 @@
-// Reader of the .exot weights format (FORMAT.md beside this file): maps the file and
-// validates all of it before handing out a single pointer.
+// Reader of the .exot weights format (FORMAT.md beside this file): reads the file into a
+// private buffer and validates all of it before handing out a single pointer; the file itself
+// is not used after the constructor.
 #pragma once
 
 #include <cstddef>
@@ -28,7 +29,7 @@ struct TensorInfo {
     uint64_t offset = 0;         // from the start of the data section
     uint64_t nbytes = 0;
     uint32_t crc32 = 0;
-    const void* data = nullptr;  // into the mapping, 64-byte aligned
+    const void* data = nullptr;  // into the file's private copy, 64-byte aligned
 
     int64_t numel() const;
     const float* f32() const { return static_cast<const float*>(data); }
@@ -60,7 +61,8 @@ struct WeightsVerifyOptions {
 
 class WeightsFile {
 public:
-    // Maps and fully validates `path`; throws WeightsError on any problem.
+    // Reads `path` into memory and fully validates it; throws WeightsError on any problem (also
+    // a file that is not regular, or that changes size while it is read).
     explicit WeightsFile(const std::string& path, const WeightsVerifyOptions& opt = {});
     // Validates a private, 64-byte aligned copy of `size` bytes already in memory (a file
     // read by other means, a fuzzer's input); `name` stands for the file in messages.
@@ -86,8 +88,7 @@ private:
     void release();
 
     std::string path_;
-    const uint8_t* map_ = nullptr;
-    bool mapped_ = false;  // map_ is an mmap (else an aligned heap copy)
+    const uint8_t* map_ = nullptr;  // the file's bytes: a 64-byte aligned heap buffer we own
     uint64_t size_ = 0;
     uint32_t version_ = 0;
     WeightsConfig config_;

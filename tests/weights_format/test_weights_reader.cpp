@@ -7,6 +7,9 @@
 #include <cstring>
 #include <limits>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include "tests/support/test_support.h"
 #include "tests/support/weights_bytes.h"
 #include "tracker/model/model_config.h"
@@ -193,4 +196,54 @@ TEST_CASE("names and config text with control characters keep messages on one li
     const std::string m = load_error(b);
     CHECK(contains(m, "config key 'num_heads' is not an integer: '\\x1b'"));
     CHECK(m.find('\x1b') == std::string::npos);
+}
+
+TEST_CASE("reserved and padding fields that FORMAT.md says are zero are refused when set") {
+    const std::vector<uint8_t> good = read_bytes(tiny_weights_path());
+    CHECK(load_error(good).empty());
+    std::vector<uint8_t> b = good;
+    b[80] = 1;  // first reserved header byte
+    CHECK(contains(load_error(b), "reserved header byte 80 is not zero"));
+    b = good;
+    b[127] = 0xff;  // last reserved header byte
+    CHECK(contains(load_error(b), "reserved header byte 127 is not zero"));
+    b = good;
+    put<uint32_t>(b, entry(b, 1) + 124, 7);  // an entry's reserved u32
+    fix_table_crc(b);
+    CHECK(contains(load_error(b), "reserved field is not zero"));
+    b = good;
+    const size_t name_len = std::strlen(reinterpret_cast<const char*>(b.data() + entry(b, 0)));
+    REQUIRE(name_len + 2 < 80);
+    b[entry(b, 0) + name_len + 1] = 'x';  // a byte after the name's NUL
+    fix_table_crc(b);
+    CHECK(contains(load_error(b), "tensor #0: name padding is not zero"));
+}
+
+TEST_CASE("after loading nothing depends on the file: rewriting or truncating it changes nothing") {
+    const std::vector<uint8_t> good = read_bytes(tiny_weights_path());
+    const std::string path = exot_test::testdata_dir() + "/replaced_under_reader.exot";
+    write_bytes(path, good);
+    const WeightsFile f(path);
+    std::vector<std::vector<uint8_t>> before;
+    for (const TensorInfo& t : f.tensors())
+        before.emplace_back(static_cast<const uint8_t*>(t.data), static_cast<const uint8_t*>(t.data) + t.nbytes);
+    // In place: every byte rewritten (what `cp new.exot model.exot` or an editor does) ...
+    write_bytes(path, std::vector<uint8_t>(good.size(), 0xAB));
+    for (size_t i = 0; i < f.tensors().size(); ++i)
+        CHECK(std::memcmp(f.tensors()[i].data, before[i].data(), before[i].size()) == 0);
+    // ... then cut to nothing: a mapping would raise SIGBUS on the next read.
+    write_bytes(path, {});
+    for (size_t i = 0; i < f.tensors().size(); ++i) {
+        const TensorInfo& t = f.tensors()[i];
+        CHECK(std::memcmp(t.data, before[i].data(), before[i].size()) == 0);
+        CHECK(crc32(t.data, t.nbytes) == t.crc32);
+    }
+}
+
+TEST_CASE("a FIFO with no writer is refused at once, not waited on") {
+    const std::string fifo = exot_test::testdata_dir() + "/weights_fifo";
+    ::unlink(fifo.c_str());
+    REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+    CHECK_THROWS_WITH_AS(WeightsFile{fifo}, doctest::Contains("not a regular file"), WeightsError);
+    ::unlink(fifo.c_str());
 }

@@ -13,7 +13,9 @@
 #include "tracker/cli/args.h"
 #include "tracker/cli/commands.h"
 #include "tracker/cli/tracker_options.h"
+#include "tracker/io/atomic_file.h"
 #include "tracker/io/frame_folder.h"
+#include "tracker/io/output_paths.h"
 #include "tracker/io/image_codec.h"
 #include "tracker/io/text_file.h"
 
@@ -50,6 +52,15 @@ int cmd_bench(int argc, char** argv) {
         if (!set_isa_limit(isa)) throw UsageError(std::string("this CPU has no ") + a.str("isa"));
     }
     require_precision(prec);
+    // Checked before the minutes of measuring, not after.
+    if (a.has("json")) {
+        try {
+            refuse_outputs_over_inputs({{"--json", a.str("json")}}, {{"--weights", weights_path}, {"--frames", dir}});
+        } catch (const std::invalid_argument& e) {
+            throw UsageError(e.what());
+        }
+        require_regular_or_absent(a.str("json"));
+    }
     set_num_threads(threads);
     const std::vector<std::string> paths = list_frames(dir);
     std::vector<Image> frames;

@@ -20,7 +20,10 @@
 #include "tracker/eval/eval_progress.h"
 #include "tracker/eval/eval_report.h"
 #include "tracker/eval/job_pool.h"
+#include "tracker/eval/output_names.h"
 #include "tracker/eval/sequence_jobs.h"
+#include "tracker/io/atomic_file.h"
+#include "tracker/io/output_paths.h"
 #include "tracker/io/text_file.h"
 
 namespace exot {
@@ -77,9 +80,15 @@ int cmd_eval(int argc, char** argv) {
         const std::vector<std::string> wanted =
             a.has("sequences") ? parse_sequence_selection(a.str("sequences")) : std::vector<std::string>{};
         work = select_sequence_jobs(splits, out, wanted, root);
+        // Before anything is tracked: no two outputs may be one file, whatever the sequences are called.
+        if (!child) check_output_names(eval_output_files(work, out, a.str("json")));
+        refuse_outputs_over_inputs({{"--json", a.str("json")}, {"--out", out}, {"--progress-file", a.str("progress-file")}},
+                                   {{"--weights", weights_path}, {"--root", root}, {"--config", a.str("config")}});
     } catch (const std::invalid_argument& e) {
         throw UsageError(e.what());
     }
+    if (a.has("json")) require_regular_or_absent(a.str("json"));
+    if (a.has("progress-file")) require_regular_or_absent(a.str("progress-file"));
     std::error_code ec;
     std::filesystem::create_directories(out, ec);
     if (ec) throw std::runtime_error(out + ": cannot create the output folder (" + ec.message() + ")");

@@ -13,6 +13,7 @@
 #include "tracker/eval/dataset.h"
 #include "tracker/core/tracking_loop.h"
 #include "tracker/io/frame_source.h"
+#include "tracker/io/output_paths.h"
 #include "tracker/io/results_json.h"
 #include "tracker/io/results_table.h"
 #include "tracker/io/source_tracking.h"
@@ -73,6 +74,16 @@ int cmd_track(int argc, char** argv) {
     std::FILE* human = jsonl ? stderr : stdout;
 
     const std::string sequence_dir = camera < 0 ? sequence_folder_of(a.str("frames")) : "";
+    try {
+        refuse_outputs_over_inputs({{"--out", a.str("out")}, {"--visualize", a.str("visualize")}, {"--dump", a.str("dump")}},
+                                   {{"--weights", weights},
+                                    {"--frames", a.str("frames")},
+                                    {"--frames", sequence_dir.empty() ? "" : sequence_dir + "/img"},
+                                    {"--config", a.str("config")},
+                                    {"--replay", a.str("replay")}});
+    } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());
+    }
     std::unique_ptr<FrameSource> source =
         make_frame_source(sequence_dir.empty() ? a.str("frames") : sequence_dir + "/img", camera);
     const Box init = initial_box(a, sequence_dir, source->folder());
@@ -122,23 +133,28 @@ int cmd_track(int argc, char** argv) {
     run.stop = &g_stop;
     run.replay = replay.get();
     run.dump_dir = a.str("dump");
-    std::vector<double> ms;
+    FrameTimeMedian ms;
     try {
         ms = track_source(tracker, *source, init, run, emit);
     } catch (...) {
-        // Keep what the run produced so far: the plot of the frames before the failure.
+        // Keep what the run produced so far: the complete rows and the plot of the frames before
+        // the failure (a failed write of the results discarded them already).
+        if (results) try {
+                results->commit();
+            } catch (...) {
+            }
         if (vis) try {
                 vis->finish(tracker.exit_decision().threshold());
             } catch (...) {
             }
         throw;
     }
+    if (results) results->commit();
     if (source->live()) std::signal(SIGINT, SIG_DFL);
 
-    std::sort(ms.begin(), ms.end());
-    const double median = ms.empty() ? 0 : ms[ms.size() / 2];
+    const double median = ms.median_ms();
     std::fprintf(human, "tracked %zu frames (%zu after initialisation), median frame %.1f ms (%.1f fps), %d threads, %s",
-                 count, ms.size(), median, median > 0 ? 1000.0 / median : 0.0, num_threads(), precision_name(precision));
+                 count, ms.count(), median, median > 0 ? 1000.0 / median : 0.0, num_threads(), precision_name(precision));
     if (results) std::fprintf(human, " -> %s", a.str("out").c_str());
     std::fprintf(human, "\n");
     std::fprintf(human, "exit decision: epsilon %g, moving average over %d frames, exit below %g\n", tracker.epsilon(),

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
+#include <sstream>
+#include <system_error>
 
 #include "engine/thread_pool.h"
 #include "tracker/eval/dataset.h"
 #include "tracker/io/options_file.h"
+#include "tracker/io/text_file.h"
 
 namespace exot {
 
@@ -34,9 +36,13 @@ Box parse_box(const std::string& s, const std::string& what) {
 }
 
 Box read_init_file(const std::string& dir) {
-    std::ifstream f(dir + "/init.txt");
+    const std::string path = dir + "/init.txt";
+    std::error_code ec;
+    if (!std::filesystem::exists(std::filesystem::symlink_status(path, ec)))
+        throw UsageError("--init x,y,w,h is required (no " + path + ")");
+    std::istringstream f(read_text_file(path, "the initial box file"));
     std::string line;
-    if (!f || !std::getline(f, line)) throw UsageError("--init x,y,w,h is required (no " + dir + "/init.txt)");
+    if (!std::getline(f, line)) throw UsageError("--init x,y,w,h is required (" + path + " is empty)");
     while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
     return parse_box(line, dir + "/init.txt");
 }

@@ -4,11 +4,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <system_error>
 
 #include "tracker/io/frame_folder.h"
+#include "tracker/io/text_file.h"
 
 namespace exot {
 namespace fs = std::filesystem;
@@ -76,11 +77,9 @@ size_t Sequence::first_present() const {
 }
 
 std::vector<Box> read_ground_truth(const std::string& path) {
-    std::ifstream f(path);
-    if (!f) throw std::runtime_error(path + ": cannot open the ground-truth file");
+    std::istringstream f(read_text_file(path, "the ground-truth file"));
     std::vector<std::string> lines;
     for (std::string l; std::getline(f, l);) lines.push_back(l);
-    if (f.bad()) throw std::runtime_error(path + ": read error");
     auto blank = [](const std::string& s) { return std::all_of(s.begin(), s.end(), is_separator); };
     while (!lines.empty() && blank(lines.back())) lines.pop_back();
 

@@ -3,11 +3,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
 
+#include "tracker/io/atomic_file.h"
+#include "tracker/io/text_file.h"
 #include "weights_format/key_value_text.h"
 
 namespace exot {
@@ -22,20 +23,10 @@ void make_parent(const std::string& path) {
     if (ec) throw std::runtime_error(parent.string() + ": cannot create folder (" + ec.message() + ")");
 }
 
-// Writes `text` to path.part, then renames it over `path`.
+// Complete or absent (tracker/io/atomic_file.h): a killed job leaves no cut file behind.
 void write_atomically(const std::string& path, const std::string& text) {
     make_parent(path);
-    const std::string tmp = path + ".part";
-    {
-        std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-        if (!f) throw std::runtime_error(tmp + ": cannot create file");
-        f << text;
-        f.flush();
-        if (!f) throw std::runtime_error(tmp + ": write error");
-    }
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (ec) throw std::runtime_error(path + ": cannot rename the finished file (" + ec.message() + ")");
+    write_file_atomically(path, text);
 }
 
 std::string num(double v, const char* f) {
@@ -57,8 +48,7 @@ std::string shortest(double v) {
 }
 
 std::vector<std::string> read_lines(const std::string& path) {
-    std::ifstream f(path);
-    if (!f) throw std::runtime_error(path + ": cannot open the result file");
+    std::istringstream f(read_text_file(path, "the result file"));
     std::vector<std::string> lines;
     for (std::string l; std::getline(f, l);) {
         if (!l.empty() && l.back() == '\r') l.pop_back();

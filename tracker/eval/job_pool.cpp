@@ -1,6 +1,7 @@
 #include "tracker/eval/job_pool.h"
 
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -8,12 +9,14 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
 #include "tracker/eval/eval_progress.h"
 #include "tracker/eval/sequence_runner.h"
+#include "tracker/io/atomic_file.h"
+#include "tracker/io/text_file.h"
 
 namespace exot {
 namespace fs = std::filesystem;
@@ -28,18 +31,18 @@ struct Done {
 
 void write_progress_file(const std::string& path, Done d) {
     if (path.empty()) return;
-    {
-        std::ofstream f(path + ".part", std::ios::trunc);
-        f << d.frames << " " << d.sequences << "\n";
-    }
-    std::error_code ec;
-    fs::rename(path + ".part", path, ec);
+    write_file_atomically(path, std::to_string(d.frames) + " " + std::to_string(d.sequences) + "\n");
 }
 
+// A missing or unreadable file (the child has not written it yet) counts as nothing done.
 Done read_progress_file(const std::string& path) {
-    std::ifstream f(path);
     Done d;
-    if (!(f >> d.frames >> d.sequences)) return Done{};
+    try {
+        std::istringstream f(read_text_file(path, "the progress file", 4096));
+        if (!(f >> d.frames >> d.sequences)) return Done{};
+    } catch (const std::runtime_error&) {
+        return Done{};
+    }
     return d;
 }
 
@@ -107,12 +110,17 @@ void run_split_in_children(const std::vector<std::string>& base_args, const Sequ
         argv.push_back(nullptr);
         std::fflush(stdout);
         std::fflush(stderr);
+        const pid_t parent = getpid();
         const pid_t pid = fork();
         if (pid < 0) {
             stop_children(children);
             throw std::runtime_error("cannot start a child process (fork failed)");
         }
         if (pid == 0) {
+            // The child dies with its parent; checked after setting, as the parent may have
+            // died before (the child is then already someone else's). Its unfinished files are
+            // temporaries (tracker/io/atomic_file.h), never taken for results.
+            if (prctl(PR_SET_PDEATHSIG, SIGTERM) != 0 || getppid() != parent) _exit(125);
             execv(exe.c_str(), argv.data());
             std::fprintf(stderr, "exot eval: cannot run %s\n", exe.c_str());
             _exit(127);

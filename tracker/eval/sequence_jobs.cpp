@@ -1,20 +1,24 @@
 #include "tracker/eval/sequence_jobs.h"
 
 #include <filesystem>
-#include <fstream>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
 #include "tracker/eval/eval_files.h"
+#include "tracker/io/text_file.h"
 
 namespace exot {
 
 std::vector<std::string> parse_sequence_selection(const std::string& spec) {
     std::vector<std::string> names;
     if (!spec.empty() && spec[0] == '@') {
-        std::ifstream f(spec.substr(1));
-        if (!f) throw std::invalid_argument("--sequences: cannot open the list file '" + spec.substr(1) + "'");
+        std::istringstream f;
+        try {
+            f.str(read_text_file(spec.substr(1), "the sequence list"));
+        } catch (const std::runtime_error& e) {
+            throw std::invalid_argument(std::string("--sequences: ") + e.what());
+        }
         for (std::string l; std::getline(f, l);) {
             while (!l.empty() && (l.back() == '\r' || l.back() == ' ' || l.back() == '\t')) l.pop_back();
             if (!l.empty() && l[0] != '#') names.push_back(l);

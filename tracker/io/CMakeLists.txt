@@ -3,12 +3,12 @@ find_path(STB_INCLUDE stb_image.h PATHS /usr/include/stb REQUIRED)
 
 # The image codecs (stb_image, stb_image_write) are their own target: the public API links
 # them (api::load_image) without the frame sources, so the installed package needs no OpenCV.
-add_library(exot_codecs STATIC image_codec.cpp jpeg_check.cpp png_writer.cpp)
+add_library(exot_codecs STATIC image_codec.cpp jpeg_check.cpp png_writer.cpp atomic_file.cpp)
 target_include_directories(exot_codecs PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_include_directories(exot_codecs PRIVATE ${STB_INCLUDE})
 target_link_libraries(exot_codecs PUBLIC exot_core)
 
-exot_layer(exot_io EXCLUDE "/(image_codec|jpeg_check|png_writer)\\.cpp$")
+exot_layer(exot_io EXCLUDE "/(image_codec|jpeg_check|png_writer|atomic_file)\\.cpp$")
 target_link_libraries(exot_io PUBLIC exot_codecs exot_core)
 
 # Video files, OpenCV cameras and video output live in *_opencv.cpp only: compiled in the

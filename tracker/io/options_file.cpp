@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "tracker/io/text_file.h"
 #include "weights_format/key_value_text.h"
 
 namespace exot {
@@ -27,13 +28,9 @@ std::string shortest(double v) {
 }  // namespace
 
 void read_options_file(const std::string& path, TrackerOptions& opt) {
-    std::ifstream f(path);
-    if (!f) throw std::runtime_error(path + ": cannot open the options file");
-    std::ostringstream text;
-    text << f.rdbuf();
-    if (f.bad()) throw std::runtime_error(path + ": read error");
+    const std::string text = read_text_file(path, "the options file");
     std::set<std::string> seen;
-    for (const KeyValueLine& l : split_key_value_lines(text.str(), KeyValueComments::Trailing)) {
+    for (const KeyValueLine& l : split_key_value_lines(text, KeyValueComments::Trailing)) {
         const std::string where = path + ":" + std::to_string(l.line_no) + ": ";
         if (!l.has_equals) throw std::runtime_error(where + "expected 'key = value', got '" + l.text + "'");
         const std::string& key = l.key;
@@ -72,10 +69,7 @@ void write_options_file(const std::string& path, const TrackerOptions& opt, cons
     out << "odin_epsilon = " << shortest(opt.epsilon) << "\n"
         << "exit_threshold = " << shortest(opt.exit_threshold) << "\n"
         << "exit_window = " << opt.exit_window << "\n";
-    std::ofstream f(path, std::ios::trunc);
-    f << out.str();
-    f.flush();
-    if (!f) throw std::runtime_error(path + ": cannot write the options file");
+    write_text_file(path, out.str());
 }
 
 }  // namespace exot

@@ -4,6 +4,9 @@
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
+#include <string>
+
+#include "tracker/io/atomic_file.h"
 
 // The one place the library compiles stb_image_write. STATIC keeps its symbols private to
 // this file, so a test program that compiles its own copy still links.
@@ -25,15 +28,8 @@ namespace exot {
 
 namespace {
 
-struct Sink {
-    std::FILE* f;
-    bool failed;
-};
-
-void append_to_file(void* context, void* data, int size) {
-    auto* sink = static_cast<Sink*>(context);
-    if (size > 0 && std::fwrite(data, 1, static_cast<size_t>(size), sink->f) != static_cast<size_t>(size))
-        sink->failed = true;
+void append_to_buffer(void* context, void* data, int size) {
+    if (size > 0) static_cast<std::string*>(context)->append(static_cast<const char*>(data), static_cast<size_t>(size));
 }
 
 }  // namespace
@@ -41,12 +37,13 @@ void append_to_file(void* context, void* data, int size) {
 void write_png(const std::string& path, const Image& im) {
     if (im.empty() || im.rgb.size() < size_t(im.width) * im.height * 3)
         throw std::invalid_argument(path + ": cannot write an empty image");
-    std::FILE* f = std::fopen(path.c_str(), "wb");
-    if (!f) throw std::runtime_error(path + ": cannot create: " + std::strerror(errno));
-    Sink sink{f, false};
-    const int ok = stbi_write_png_to_func(append_to_file, &sink, im.width, im.height, 3, im.rgb.data(), im.width * 3);
-    const bool close_error = std::fclose(f) != 0;
-    if (!ok || sink.failed || close_error) throw std::runtime_error(path + ": writing the PNG failed");
+    // Encoded in memory, then written complete-or-absent: an interrupted run leaves no cut picture.
+    AtomicFile f(path);
+    std::string png;
+    const int ok = stbi_write_png_to_func(append_to_buffer, &png, im.width, im.height, 3, im.rgb.data(), im.width * 3);
+    if (!ok) throw std::runtime_error(path + ": encoding the PNG failed");
+    f.write(png);
+    f.commit();
 }
 
 }  // namespace exot

@@ -1,9 +1,10 @@
 #include "tracker/io/reference_table.h"
 
 #include <cstdlib>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
+
+#include "tracker/io/text_file.h"
 
 namespace exot {
 
@@ -20,8 +21,7 @@ double ReferenceTable::at(size_t i, const std::string& column) const {
 }
 
 ReferenceTable read_reference_table(const std::string& path) {
-    std::ifstream f(path);
-    if (!f) throw std::runtime_error(path + ": cannot open");
+    std::istringstream f(read_text_file(path, "the reference table"));
     ReferenceTable t;
     std::string line;
     if (!std::getline(f, line)) throw std::runtime_error(path + ": empty");

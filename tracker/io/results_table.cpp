@@ -1,26 +1,22 @@
 #include "tracker/io/results_table.h"
 
-#include <cerrno>
-#include <cstring>
+#include <cstdio>
 #include <stdexcept>
 
 namespace exot {
 
-ResultsWriter::ResultsWriter(const std::string& path) : path_(path) {
-    f_ = std::fopen(path.c_str(), "w");
-    if (!f_) throw std::runtime_error(path + ": cannot create: " + std::strerror(errno));
-    std::fprintf(f_, "frame\tx\ty\tw\th\tconf\tscore\tscore_perturbed\tscore_avg\texit\tms\n");
-}
-
-ResultsWriter::~ResultsWriter() {
-    if (f_) std::fclose(f_);
+ResultsWriter::ResultsWriter(const std::string& path) : file_(path) {
+    file_.write("frame\tx\ty\tw\th\tconf\tscore\tscore_perturbed\tscore_avg\texit\tms\n");
 }
 
 void ResultsWriter::write(const FrameResult& r) {
     // %.9g keeps float32 values round-trip exact; boxes are doubles (%.17g).
-    std::fprintf(f_, "%d\t%.17g\t%.17g\t%.17g\t%.17g\t%.9g\t%.9g\t%.9g\t%.9g\t%d\t%.3f\n", r.frame, r.box.x, r.box.y,
-                 r.box.w, r.box.h, r.conf, r.score, r.score_perturbed, r.score_avg, r.exit ? 1 : 0, r.ms);
-    if (std::fflush(f_) != 0) throw std::runtime_error(path_ + ": write failed: " + std::strerror(errno));
+    char row[512];
+    const int n = std::snprintf(row, sizeof row, "%d\t%.17g\t%.17g\t%.17g\t%.17g\t%.9g\t%.9g\t%.9g\t%.9g\t%d\t%.3f\n", r.frame,
+                                r.box.x, r.box.y, r.box.w, r.box.h, r.conf, r.score, r.score_perturbed, r.score_avg,
+                                r.exit ? 1 : 0, r.ms);
+    if (n < 0 || n >= static_cast<int>(sizeof row)) throw std::runtime_error(file_.path() + ": row too long");
+    file_.write(row, static_cast<size_t>(n));
 }
 
 const char* frame_table_header() {

@@ -6,12 +6,12 @@
 
 namespace exot {
 
-std::vector<double> track_source(TrackingLoop& tracker, FrameSource& source, const Box& init,
+FrameTimeMedian track_source(TrackingLoop& tracker, FrameSource& source, const Box& init,
                                  const SourceTrackingOptions& o, const TrackedFrameCallback& on_frame) {
     auto stopped = [&] { return o.stop && *o.stop; };
     Image img;
     std::string name;
-    std::vector<double> ms;
+    FrameTimeMedian ms;
     if (!source.next(img, &name)) throw std::runtime_error(source.describe() + ": no frames");
     on_frame(tracker.initialize(img, init), img, name);
     size_t count = 1;
@@ -28,7 +28,7 @@ std::vector<double> track_source(TrackingLoop& tracker, FrameSource& source, con
         const FrameResult r = o.replay ? o.replay->track(tracker, img, count) : tracker.track(img);
         on_frame(r, img, name);
         ++count;
-        ms.push_back(r.ms);
+        ms.add(r.ms);
         if (!o.dump_dir.empty() && r.frame == 1) {
             const OdinStepView odin = tracker.odin_step();
             write_dump(o.dump_dir, collect_dump(tracker.network(), &odin));

@@ -10,6 +10,7 @@
 
 #include "tracker/core/tracking_loop.h"
 #include "tracker/io/frame_source.h"
+#include "tracker/io/frame_time_median.h"
 #include "tracker/io/reference_replay.h"
 
 namespace exot {
@@ -24,10 +25,10 @@ struct SourceTrackingOptions {
 // Called for every frame, the initialisation frame first; `frame` and `name` as the source gave them.
 using TrackedFrameCallback = std::function<void(const FrameResult& r, const Image& frame, const std::string& name)>;
 
-// Runs the loop until the source ends or an option stops it; returns the milliseconds of each
-// frame after the initialisation. Throws std::runtime_error for a source without frames; a
+// Runs the loop until the source ends or an option stops it; returns the median time of the
+// frames after the initialisation (in fixed memory, however long the run). Throws std::runtime_error for a source without frames; a
 // read error of the source is rethrown unless `stop` was set while it waited.
-std::vector<double> track_source(TrackingLoop& tracker, FrameSource& source, const Box& init,
+FrameTimeMedian track_source(TrackingLoop& tracker, FrameSource& source, const Box& init,
                                  const SourceTrackingOptions& options, const TrackedFrameCallback& on_frame);
 
 }  // namespace exot
