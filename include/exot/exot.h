@@ -11,7 +11,8 @@
 //   }
 //
 // Errors are exceptions with a one-line message: std::invalid_argument for bad arguments
-// (null pixels, a bad box, unknown format), std::runtime_error for everything else (a
+// (null pixels, a frame size that is not positive or exceeds 2^26 pixels = 8192 x 8192, a
+// stride shorter than a row or impossibly long, a bad box, unknown format), std::runtime_error for everything else (a
 // missing or corrupt weights file, track() before init()).
 #pragma once
 
@@ -125,7 +126,8 @@ public:
     // Starts (or restarts) on `frame` with the target at `box`. Throws std::invalid_argument
     // for a bad frame or a box that is empty, not finite, or outside the frame.
     void init(const FrameView& frame, const Box& box);
-    // The target in the next frame. Throws std::runtime_error before init().
+    // The target in the next frame. Throws std::runtime_error before init(), and
+    // std::invalid_argument for a bad frame (as init()).
     TrackOutput track(const FrameView& frame);
 
     bool initialized() const;

@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <typeinfo>
 #include <thread>
 #include <vector>
 
@@ -287,4 +289,36 @@ TEST_CASE("Model::load with Precision::BF16: tracks where the CPU has AVX512_BF1
         // feature) is close. Later crops follow each precision's own boxes.
         if (i == 1) CHECK(std::fabs(o.score - reference()[0].score) <= 0.02f * std::max(1.f, std::fabs(reference()[0].score)));
     }
+}
+
+TEST_CASE("absurd frame sizes throw std::invalid_argument as the header says, never length_error or bad_alloc") {
+    const auto model = api::Model::load(tiny());
+    api::Tracker t(model);
+    const uint8_t pixel[4] = {0, 0, 0, 0};  // nothing behind it: the sizes must be refused unread
+    auto expect_invalid = [&](int w, int h, size_t stride, api::PixelFormat fmt) {
+        api::FrameView v;
+        v.data = pixel;
+        v.width = w;
+        v.height = h;
+        v.stride = stride;
+        v.format = fmt;
+        bool invalid = false;
+        try {
+            t.init(v, api::Box{0, 0, 1, 1});
+        } catch (const std::invalid_argument& e) {
+            invalid = true;
+            CHECK(std::string(e.what()).find("exot::api::Tracker::init: ") == 0);
+        } catch (const std::exception& e) {
+            FAIL_CHECK("threw " << typeid(e).name() << ": " << e.what());
+        }
+        CHECK_MESSAGE(invalid, w << "x" << h << " stride " << stride);
+    };
+    const int big = std::numeric_limits<int>::max();
+    expect_invalid(big, big, 0, api::PixelFormat::RGB8);          // 2^62 pixels: size_t overflow territory
+    expect_invalid(big, big, 0, api::PixelFormat::BGRA8);
+    expect_invalid(100000, 100000, 0, api::PixelFormat::GRAY8);   // 10^10 pixels: 30 GB
+    expect_invalid(8193, 8192, 0, api::PixelFormat::RGB8);        // just over 2^26
+    expect_invalid(1, big, 0, api::PixelFormat::RGB8);
+    expect_invalid(8, 8, std::numeric_limits<size_t>::max() / 2, api::PixelFormat::RGB8);  // rows beyond memory
+    CHECK_FALSE(t.initialized());
 }

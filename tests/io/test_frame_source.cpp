@@ -119,6 +119,12 @@ TEST_CASE("source selection: neither or both given, bad camera index") {
     CHECK_THROWS_AS(exot::open_v4l2_camera(-2), std::invalid_argument);
 }
 
+TEST_CASE("video and camera frames are held to the same 2^26-pixel limit as image files") {
+    const cv::Mat huge(8192, 8193, CV_8UC1, cv::Scalar(0));
+    CHECK(contains(error_of<std::runtime_error>([&] { exot::image_from_mat(huge, "clip.avi#0"); }),
+                   "clip.avi#0: frame is 8193x8192, more than the 67108864 pixels a frame may have"));
+}
+
 TEST_CASE("OpenCV frames convert to RGB: BGR, gray, BGRA, 16-bit, padded rows") {
     const int w = 5, h = 3;
     cv::Mat big(h, w + 3, CV_8UC3);

@@ -194,3 +194,57 @@ TEST_CASE("the fixture clip lists and decodes as 32 RGB frames") {
     CHECK(im.width == 320);
     CHECK(im.height == 240);
 }
+
+namespace {
+
+// A PNG signature and IHDR claiming w x h RGB pixels, then `total` bytes in all (sparse).
+std::string png_header_file(const std::string& path, uint32_t w, uint32_t h, uintmax_t total) {
+    std::string b = "\x89PNG\r\n\x1a\n";
+    auto be32 = [&](uint32_t v) {
+        for (int s = 24; s >= 0; s -= 8) b += static_cast<char>((v >> s) & 0xff);
+    };
+    be32(13);
+    b += "IHDR";
+    be32(w);
+    be32(h);
+    b += std::string("\x08\x02\x00\x00\x00", 5);
+    be32(0);  // CRC: stb does not check it
+    std::ofstream(path, std::ios::binary) << b;
+    fs::resize_file(path, total);
+    return path;
+}
+
+long peak_rss_kib() {
+    std::ifstream f("/proc/self/status");
+    for (std::string l; std::getline(f, l);)
+        if (l.rfind("VmHWM:", 0) == 0) return std::stol(l.substr(6));
+    return -1;
+}
+
+}  // namespace
+
+TEST_CASE("an image file's header is checked before the file is read: a huge file claiming gigapixels costs nothing") {
+    const std::string dir = scratch_dir("huge");
+    // 200 MB on disk (sparse), a header claiming 10^10 pixels: refused from its first bytes.
+    const std::string bomb = png_header_file(dir + "/bomb.png", 100000, 100000, uintmax_t(200) << 20);
+    const long before = peak_rss_kib();
+    REQUIRE(before > 0);
+    const std::string m = error_of<std::runtime_error>([&] { load_image(bomb); });
+    CHECK(m == bomb + ": image is 100000x100000, more than the 67108864 pixels a frame may have");
+    CHECK(peak_rss_kib() - before < 32 * 1024);  // reading it whole would add 200 MB
+    // Larger than any image within the limit can be: refused from its size alone.
+    const std::string big = png_header_file(dir + "/big.png", 64, 64, uintmax_t(300) << 20);
+    CHECK(error_of<std::runtime_error>([&] { load_image(big); }).find("more than the 256 MiB") != std::string::npos);
+    CHECK(peak_rss_kib() - before < 32 * 1024);
+}
+
+TEST_CASE("a caller's buffer of more than 2^26 pixels is refused before anything is allocated") {
+    const uint8_t px[4] = {};
+    CHECK_THROWS_WITH_AS(image_from_pixels(px, 8193, 8192, 8193 * 3, PixelFormat::RGB8),
+                         doctest::Contains("more than the 67108864 pixels a frame may have"), std::invalid_argument);
+    CHECK_THROWS_AS(image_from_pixels(px, 1 << 30, 1 << 30, size_t(3) << 30, PixelFormat::RGB8), std::invalid_argument);
+    CHECK_THROWS_AS(image_from_pixels(px, 4, 4, SIZE_MAX / 2, PixelFormat::RGB8), std::invalid_argument);
+    CHECK(frame_size_ok(8192, 8192));
+    CHECK_FALSE(frame_size_ok(8192, 8193));
+    CHECK_FALSE(frame_size_ok(0, 5));
+}

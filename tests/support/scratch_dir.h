@@ -18,6 +18,10 @@ public:
     const std::string& path() const { return path_; }
     // <path>/<sub>, emptied (or created) now.
     std::string fresh(const std::string& sub) const;
+    // <path>/full: a device node like /dev/full (char 1:7; writes fail with ENOSPC), for tests
+    // of outputs given a device, so that a faulty build can never replace the machine's
+    // /dev/full. "" where this user may not make device nodes (not root).
+    std::string full_device() const;
 
 private:
     std::string path_;

@@ -12,7 +12,9 @@
 #include "tracker/cli/tracker_options.h"
 #include "tracker/eval/dataset.h"
 #include "tracker/eval/epsilon_search.h"
+#include "tracker/io/atomic_file.h"
 #include "tracker/io/options_file.h"
+#include "tracker/io/output_paths.h"
 
 namespace exot {
 namespace {
@@ -75,6 +77,16 @@ int cmd_calibrate(int argc, char** argv) {
     // calibrate with --exit-hold 0 first, write that threshold, then again with the hold.
     const int hold = a.integer("exit-hold", 0, 0, 1);
     set_num_threads(a.integer("threads", default_threads(), 1, 256));
+    if (a.has("out")) {  // before the passes, not after them
+        NamedPaths inputs = {{"--weights", weights_path}};
+        for (const std::string& d : data) inputs.push_back({"--data", d});
+        try {
+            refuse_outputs_over_inputs({{"--out", a.str("out")}}, inputs);
+        } catch (const std::invalid_argument& e) {
+            throw UsageError(e.what());
+        }
+        require_regular_or_absent(a.str("out"));
+    }
 
     std::vector<Sequence> seqs;
     for (const std::string& d : data)

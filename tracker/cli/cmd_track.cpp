@@ -138,8 +138,9 @@ int cmd_track(int argc, char** argv) {
         ms = track_source(tracker, *source, init, run, emit);
     } catch (...) {
         // Keep what the run produced so far: the complete rows and the plot of the frames before
-        // the failure (a failed write of the results discarded them already).
-        if (results) try {
+        // the failure (a failed write of the results discarded them already). A run that failed
+        // on its first frame never started: an existing results file stays as it was.
+        if (results && count > 0) try {
                 results->commit();
             } catch (...) {
             }

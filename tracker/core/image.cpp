@@ -1,6 +1,7 @@
 #include "tracker/core/image.h"
 
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -17,17 +18,27 @@ int bytes_per_pixel(PixelFormat fmt) {
     throw std::invalid_argument("image_from_pixels: unknown pixel format");
 }
 
+bool frame_size_ok(long long width, long long height) {
+    return width > 0 && height > 0 && width <= kMaxFramePixels && height <= kMaxFramePixels / width;
+}
+
 Image image_from_pixels(const uint8_t* pixels, int width, int height, size_t stride_bytes,
                         PixelFormat fmt) {
     if (!pixels) throw std::invalid_argument("image_from_pixels: null pixel pointer");
     if (width <= 0 || height <= 0)
         throw std::invalid_argument("image_from_pixels: width and height must be positive (got " +
                                     std::to_string(width) + "x" + std::to_string(height) + ")");
+    if (!frame_size_ok(width, height))
+        throw std::invalid_argument("image_from_pixels: " + std::to_string(width) + "x" + std::to_string(height) +
+                                    " is more than the " + std::to_string(kMaxFramePixels) +
+                                    " pixels a frame may have");
     const int bpp = bytes_per_pixel(fmt);
     const size_t row_bytes = static_cast<size_t>(width) * static_cast<size_t>(bpp);
     if (stride_bytes < row_bytes)
         throw std::invalid_argument("image_from_pixels: stride " + std::to_string(stride_bytes) +
                                     " is shorter than a row of " + std::to_string(row_bytes) + " bytes");
+    if (stride_bytes > std::numeric_limits<size_t>::max() / static_cast<size_t>(height))
+        throw std::invalid_argument("image_from_pixels: stride " + std::to_string(stride_bytes) + " is impossibly long");
     Image im;
     im.width = width;
     im.height = height;

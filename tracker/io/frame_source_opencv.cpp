@@ -50,6 +50,12 @@ public:
                                      "can read it)");
         count_ = static_cast<long>(cap_.get(cv::CAP_PROP_FRAME_COUNT));
         fps_ = cap_.get(cv::CAP_PROP_FPS);
+        // The same pixel limit as image files, from the container before any frame is decoded.
+        const double w = cap_.get(cv::CAP_PROP_FRAME_WIDTH), h = cap_.get(cv::CAP_PROP_FRAME_HEIGHT);
+        if (w > 0 && h > 0 && !frame_size_ok(static_cast<long long>(w), static_cast<long long>(h)))
+            throw std::runtime_error(path + ": video frames are " + std::to_string(static_cast<long long>(w)) + "x" +
+                                     std::to_string(static_cast<long long>(h)) + ", more than the " +
+                                     std::to_string(kMaxFramePixels) + " pixels a frame may have");
         // Read ahead so an empty or undecodable video fails here, before any model is loaded.
         if (!cap_.read(pending_) || pending_.empty())
             throw std::runtime_error(path + ": video has no frames that can be decoded");

@@ -15,6 +15,9 @@ namespace exot {
 // its high byte, as for PNG). `what` names the frame in the error message.
 inline Image image_from_mat(const cv::Mat& m, const std::string& what) {
     if (m.empty() || m.dims != 2) throw std::runtime_error(what + ": empty frame");
+    if (!frame_size_ok(m.cols, m.rows))
+        throw std::runtime_error(what + ": frame is " + std::to_string(m.cols) + "x" + std::to_string(m.rows) +
+                                 ", more than the " + std::to_string(kMaxFramePixels) + " pixels a frame may have");
     cv::Mat m8 = m;
     if (m.depth() != CV_8U) m.convertTo(m8, CV_8U, m.depth() == CV_16U ? 1.0 / 256 : 1.0);
     PixelFormat fmt;

@@ -4,10 +4,10 @@
 
 #include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <stdexcept>
 #include <utility>
 
+#include "tracker/io/atomic_file.h"
 #include "tracker/model/exot_network.h"
 #include "tracker/model/ood_gradient.h"
 
@@ -114,18 +114,18 @@ void write_dump(const std::string& dir, const std::vector<DumpTensor>& tensors) 
     for (const std::string& p : {dir, dir + "/tensors"})
         if (::mkdir(p.c_str(), 0755) != 0 && errno != EEXIST)
             throw std::runtime_error(p + ": cannot create folder: " + std::strerror(errno));
-    std::ofstream index(dir + "/tensors.tsv");
-    index << "name\tshape\tfile\n";
+    // Every file complete or absent; the index last, so an index lists only finished tensors.
+    std::string index = "name\tshape\tfile\n";
     for (const DumpTensor& t : tensors) {
         std::string shape;
         for (int64_t s : t.shape) shape += (shape.empty() ? "" : ",") + std::to_string(s);
         const std::string file = "tensors/" + t.name + ".bin";
-        index << t.name << "\t" << shape << "\t" << file << "\n";
-        std::ofstream b(dir + "/" + file, std::ios::binary);
-        b.write(reinterpret_cast<const char*>(t.data.data()), std::streamsize(t.data.size() * sizeof(float)));
-        if (!b) throw std::runtime_error(dir + "/" + file + ": cannot write");
+        index += t.name + "\t" + shape + "\t" + file + "\n";
+        AtomicFile b(dir + "/" + file);
+        b.write(t.data.data(), t.data.size() * sizeof(float));
+        b.commit();
     }
-    if (!index) throw std::runtime_error(dir + "/tensors.tsv: cannot write");
+    write_file_atomically(dir + "/tensors.tsv", index);
 }
 
 }  // namespace exot
