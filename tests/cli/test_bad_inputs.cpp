@@ -384,11 +384,11 @@ TEST_CASE("frames: missing, empty, unreadable") {
     std::memcpy(png.data() + 16, big, 8);
     write_bytes(frame_name(d, 1), png);
     expect_failure(track_args(w, d), 1, "frame_0001.png: image is 16384x16384, more than the 67108864 pixels");
-    // stb_image itself refuses anything above 2^30 decoded bytes.
+    // Sizes stb_image's own header reader refuses without saying them are read from the IHDR.
     const uint8_t bigger[8] = {0, 1, 0, 0, 0, 1, 0, 0};  // 65536 x 65536
     std::memcpy(png.data() + 16, bigger, 8);
     write_bytes(frame_name(d, 1), png);
-    expect_failure(track_args(w, d), 1, "frame_0001.png: cannot decode image (Image too large to decode)");
+    expect_failure(track_args(w, d), 1, "frame_0001.png: image is 65536x65536, more than the 67108864 pixels");
 }
 
 TEST_CASE("frames: a file that is neither a folder nor a video") {

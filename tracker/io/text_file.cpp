@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
@@ -24,7 +25,9 @@ std::string read_text_file(const std::string& path, const std::string& what, siz
     struct stat st;
     if (::fstat(fd, &st) != 0) fail("cannot stat " + what + ": " + std::strerror(errno));
     if (!S_ISREG(st.st_mode)) fail(what + " is not a regular file");
-    const std::string limit = std::to_string(max_bytes >> 20) + " MiB";
+    const std::string limit = max_bytes >= (size_t(1) << 20) && max_bytes % (size_t(1) << 20) == 0
+                                  ? std::to_string(max_bytes >> 20) + " MiB"
+                                  : std::to_string(max_bytes) + " bytes";
     if (static_cast<unsigned long long>(st.st_size) > max_bytes)
         fail(what + " is larger than " + limit + " (" + std::to_string(st.st_size) + " bytes)");
     // The size may change while reading: the limit holds for what is read, not for what stat said.
