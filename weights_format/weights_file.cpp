@@ -6,6 +6,7 @@
 #include "weights_format/weights_file.h"
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -26,6 +27,7 @@ constexpr uint64_t kEntrySize = 128;
 constexpr uint64_t kNameBytes = 80;
 constexpr uint64_t kMaxTensors = 100000;
 constexpr uint64_t kAlign = 64;
+constexpr size_t kHugePage = size_t(2) << 20;
 
 template <typename T>
 T load(const uint8_t* p) {
@@ -90,13 +92,17 @@ WeightsFile::WeightsFile(const std::string& path, const WeightsVerifyOptions& op
         ::close(fd);
         fail("file too large");
     }
-    // Tensors are 64-byte aligned relative to the start, so the buffer must be too.
-    const size_t padded = (size_ + kAlign - 1) / kAlign * kAlign;
-    uint8_t* buf = static_cast<uint8_t*>(std::aligned_alloc(kAlign, padded));
+    // Tensors are 64-byte aligned relative to the start, so the buffer must be too; a large
+    // file gets 2 MiB alignment and huge pages where the kernel offers them (a fraction of the
+    // page faults of filling 4 KiB pages).
+    const size_t align = size_ >= kHugePage ? kHugePage : kAlign;
+    const size_t padded = (size_ + align - 1) / align * align;
+    uint8_t* buf = static_cast<uint8_t*>(std::aligned_alloc(align, padded));
     if (!buf) {
         ::close(fd);
         fail("cannot allocate " + fmt_u64(size_) + " bytes");
     }
+    if (align == kHugePage) ::madvise(buf, padded, MADV_HUGEPAGE);  // advice only: failure is harmless
     map_ = buf;
     size_t got = 0;
     int err = 0;

@@ -238,6 +238,7 @@ TEST_CASE("after loading nothing depends on the file: rewriting or truncating it
         CHECK(std::memcmp(t.data, before[i].data(), before[i].size()) == 0);
         CHECK(crc32(t.data, t.nbytes) == t.crc32);
     }
+    ::unlink(path.c_str());
 }
 
 TEST_CASE("a FIFO with no writer is refused at once, not waited on") {
