@@ -13,7 +13,8 @@
 //   }
 //
 // Errors are exceptions with a one-line message: std::invalid_argument for bad arguments
-// (null pixels, a bad box, unknown format), std::runtime_error for everything else (a
+// (null pixels, a frame size that is not positive or exceeds 2^26 pixels = 8192 x 8192, a
+// stride shorter than a row or impossibly long, a bad box, unknown format), std::runtime_error for everything else (a
 // missing or corrupt weights file, track() before init()).
 #pragma once
 
@@ -168,7 +169,8 @@ public:
     void init(const FrameView& frame, const Box& box);
     // The target in the next frame, which must have the init() frame's size (another size:
     // std::invalid_argument; init() again to change it). `capture_time` (any clock, seconds) is
-    // returned in TrackOutput.t_capture. Throws std::runtime_error before init().
+    // returned in TrackOutput.t_capture. Throws std::runtime_error before init(), and
+    // std::invalid_argument for a bad frame (as init()).
     TrackOutput track(const FrameView& frame);
     TrackOutput track(const FrameView& frame, double capture_time);
 

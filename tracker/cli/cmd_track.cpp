@@ -18,6 +18,7 @@
 #include "tracker/io/control_channel.h"
 #include "tracker/io/frame_source.h"
 #include "tracker/io/json_writer.h"
+#include "tracker/io/output_paths.h"
 #include "tracker/io/results_json.h"
 #include "tracker/io/results_table.h"
 #include "tracker/io/source_tracking.h"
@@ -198,6 +199,16 @@ int run_track(const CliArgs& a, bool jsonl, bool* stdout_ok) {
     std::FILE* human = jsonl ? stderr : stdout;
 
     const std::string sequence_dir = camera ? "" : sequence_folder_of(a.str("frames"));
+    try {
+        refuse_outputs_over_inputs({{"--out", a.str("out")}, {"--visualize", a.str("visualize")}, {"--dump", a.str("dump")}},
+                                   {{"--weights", weights},
+                                    {"--frames", a.str("frames")},
+                                    {"--frames", sequence_dir.empty() ? "" : sequence_dir + "/img"},
+                                    {"--config", a.str("config")},
+                                    {"--replay", a.str("replay")}});
+    } catch (const std::invalid_argument& e) {
+        throw UsageError(e.what());
+    }
     std::unique_ptr<FrameSource> source =
         camera ? open_camera_source(camera_options(a))
                : make_frame_source(sequence_dir.empty() ? a.str("frames") : sequence_dir + "/img", -1);
@@ -293,19 +304,24 @@ int run_track(const CliArgs& a, bool jsonl, bool* stdout_ok) {
             }
         throw;
     } catch (...) {
-        // Keep what the run produced so far: the plot of the frames before the failure.
+        // Keep what the run produced so far: the complete rows and the plot of the frames before
+        // the failure (a failed write of the results discarded them already). A run that failed
+        // on its first frame never started: an existing results file stays as it was.
+        if (results && count > 0) try {
+                results->commit();
+            } catch (...) {
+            }
         if (vis) try {
                 vis->finish(threshold);
             } catch (...) {
             }
         throw;
     }
+    if (results) results->commit();
 
-    std::vector<double> ms = summary.ms;
-    std::sort(ms.begin(), ms.end());
-    const double median = ms.empty() ? 0 : ms[ms.size() / 2];
+    const double median = summary.ms.median_ms();
     std::fprintf(human, "tracked %zu frames (%zu after initialisation), median frame %.1f ms (%.1f fps), %d threads, %s",
-                 summary.frames, ms.size(), median, median > 0 ? 1000.0 / median : 0.0, num_threads(),
+                 summary.frames, summary.ms.count(), median, median > 0 ? 1000.0 / median : 0.0, num_threads(),
                  precision_name(precision));
     if (results) std::fprintf(human, " -> %s", a.str("out").c_str());
     std::fprintf(human, "\n");

@@ -1,5 +1,8 @@
 #include "tracker/eval/eval_merge.h"
 
+#include "tracker/io/atomic_file.h"
+#include "tracker/io/text_file.h"
+
 #include <filesystem>
 #include <optional>
 #include <stdexcept>
@@ -26,11 +29,9 @@ void copy_result(const std::string& from, const std::string& to, const std::stri
         const fs::path src = path(from, name), dst = path(to, name);
         std::error_code ec;
         fs::create_directories(dst.parent_path(), ec);
-        const fs::path tmp = dst.string() + ".part";
-        fs::copy_file(src, tmp, fs::copy_options::overwrite_existing, ec);
-        if (!ec) fs::rename(tmp, dst, ec);
-        if (ec) throw std::runtime_error(dst.string() + ": cannot copy the result from " + src.string() + " (" +
-                                         ec.message() + ")");
+        if (ec) throw std::runtime_error(dst.string() + ": cannot create its folder (" + ec.message() + ")");
+        // Bounded read of a regular file, complete-or-absent write (tracker/io/atomic_file.h).
+        write_file_atomically(dst.string(), read_text_file(src.string()));
     }
 }
 

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "tracker/io/text_file.h"
 #include "weights_format/key_value_text.h"
 
 namespace exot {
@@ -27,13 +28,9 @@ std::string shortest(double v) {
 }  // namespace
 
 void read_options_file(const std::string& path, TrackerOptions& opt) {
-    std::ifstream f(path);
-    if (!f) throw std::runtime_error(path + ": cannot open the options file");
-    std::ostringstream text;
-    text << f.rdbuf();
-    if (f.bad()) throw std::runtime_error(path + ": read error");
+    const std::string text = read_text_file(path, "the options file");
     std::set<std::string> seen;
-    for (const KeyValueLine& l : split_key_value_lines(text.str(), KeyValueComments::Trailing)) {
+    for (const KeyValueLine& l : split_key_value_lines(text, KeyValueComments::Trailing)) {
         const std::string where = path + ":" + std::to_string(l.line_no) + ": ";
         if (!l.has_equals) throw std::runtime_error(where + "expected 'key = value', got '" + l.text + "'");
         const std::string& key = l.key;
@@ -87,10 +84,7 @@ void write_options_file(const std::string& path, const TrackerOptions& opt, cons
     if (std::isfinite(opt.hold_threshold)) out << "hold_threshold = " << shortest(opt.hold_threshold) << "\n";
     if (opt.exit_frames_on != 1) out << "exit_frames_on = " << opt.exit_frames_on << "\n";
     if (opt.exit_frames_off != 1) out << "exit_frames_off = " << opt.exit_frames_off << "\n";
-    std::ofstream f(path, std::ios::trunc);
-    f << out.str();
-    f.flush();
-    if (!f) throw std::runtime_error(path + ": cannot write the options file");
+    write_text_file(path, out.str());
 }
 
 }  // namespace exot

@@ -126,7 +126,7 @@ SourceRunSummary track_source(TrackingLoop& tracker, FrameSource& source, const 
             continue;
         }
         finish(r);
-        run.ms.push_back(r.ms);
+        run.ms.add(r.ms);
         if (!o.dump_dir.empty() && r.frame == 1) {
             const OdinStepView odin = tracker.odin_step();
             write_dump(o.dump_dir, collect_dump(tracker.network(), &odin));

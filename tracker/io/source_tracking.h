@@ -13,6 +13,7 @@
 #include "tracker/core/tracking_loop.h"
 #include "tracker/io/control_channel.h"
 #include "tracker/io/frame_source.h"
+#include "tracker/io/frame_time_median.h"
 #include "tracker/io/reference_replay.h"
 #include "tracker/io/results_json.h"
 
@@ -40,7 +41,7 @@ struct SourceTrackingCallbacks {
 };
 
 struct SourceRunSummary {
-    std::vector<double> ms;  // network milliseconds of each tracked frame after initialisation
+    FrameTimeMedian ms;      // network time of the tracked frames after initialisation (fixed memory)
     size_t frames = 0;       // frames handed to on_frame (initialisation frames included)
     long frame_errors = 0;   // frames skipped
     long dropped = 0;        // frames the source dropped (a camera's latest-frame mode)
