@@ -7,6 +7,7 @@
 
 #include "engine/cpu_features.h"
 #include "kernels/conv/im2col.h"
+#include "kernels/conv/winograd.h"
 
 namespace exot {
 
@@ -254,8 +255,20 @@ GemmEpilogue conv_epilogue(const Conv2dLayer& c, const Im2colGeometry& g) {
 
 }  // namespace
 
+bool use_winograd(Conv2dLayer& c, int m) {
+    if (!winograd_fits(c.s) || c.s.cin < kWinogradMinChannels || c.s.cout < kWinogradMinChannels) return false;
+    c.winograd = make_winograd(c, m);
+    return true;
+}
+
+bool winograd_selected(const Conv2dLayer& c, int H, int W) {
+    // At least a few tiles' worth of output: below that the three passes cost more than they save.
+    return c.winograd && static_cast<int64_t>(H) * W >= 16;
+}
+
 bool conv2d_residual_may_be_output(const Conv2dLayer& c, int H, int W) {
     if (c.w.empty()) return false;
+    if (winograd_selected(c, H, W)) return true;   // each pixel's residual is read just before it is written
     GemmEpilogue ep = conv_epilogue(c, geometry(c.s, H, W, c.cblock));
     static const float probe = 0.f;
     ep.residual = &probe;
@@ -268,6 +281,7 @@ size_t conv2d_scratch_floats(const Conv2dLayer& c, int H, int W) {
     size_t need = taps_fit(c.s, false) || taps_fit(c.s, true) ? static_cast<size_t>(padded_floats(g)) : 0;
     if (row_path(c.s) == ConvPath::Materialised)
         need = std::max(need, static_cast<size_t>(g.Ho) * g.Wo * static_cast<size_t>(is_pointwise(c.s) ? c.s.cin : g.cols()));
+    if (winograd_selected(c, H, W)) need = std::max(need, winograd_scratch_floats(*c.winograd, H, W));
     return need;
 }
 
@@ -275,6 +289,10 @@ void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out
                  bool relu, float* scratch) {
     if (c.w.empty()) throw std::invalid_argument("conv2d_nhwc: layer not initialised");
     if (!in || !out) throw std::invalid_argument("conv2d_nhwc: null input or output");
+    if (winograd_selected(c, H, W)) {
+        if (!scratch) throw std::invalid_argument("conv2d_nhwc: this convolution needs scratch");
+        return winograd_conv_nhwc(*c.winograd, in, H, W, out, residual, relu, scratch);
+    }
     const Im2colGeometry g = geometry(c.s, H, W, c.cblock);
     const int64_t M = static_cast<int64_t>(g.Ho) * g.Wo;
     const bool pointwise = is_pointwise(c.s);

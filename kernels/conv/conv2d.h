@@ -15,11 +15,14 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 #include "kernels/gemm/gemm.h"
 
 namespace exot {
+
+struct WinogradConv;   // kernels/conv/winograd.h
 
 struct Conv2dShape {
     int cin, cout, kh, kw, stride, pad;
@@ -55,7 +58,19 @@ struct Conv2dLayer {
     // 1x1 with bias in oneDNN's order: the bias is the first row of w (K = cin + 1) and every
     // A row starts with a 1, so the bias starts the first block's sum as in oneDNN.
     bool bias_row = false;
+    // Set by use_winograd (3x3 stride 1 only): the same convolution in the Winograd domain
+    // (winograd.h), which conv2d_nhwc then runs wherever winograd_selected says it pays.
+    std::shared_ptr<WinogradConv> winograd;
 };
+
+// Attaches F(m,3) Winograd weights to a prepared fp32 3x3 stride-1 layer (no-op for other
+// shapes and for layers with fewer than kWinogradMinChannels input or output channels, where
+// the transforms cost more than the products they save). Returns whether it did.
+constexpr int kWinogradMinChannels = 16;
+bool use_winograd(Conv2dLayer& c, int m);
+// The planner's choice for one node: Winograd when the layer has it and the map is large
+// enough for the tiles to pay (false otherwise: the direct paths below).
+bool winograd_selected(const Conv2dLayer& c, int H, int W);
 
 // w_oihw: [cout, cin, kh, kw]. A folded frozen BatchNorm (y = conv(x) * scale + shift) is
 // merged here: W'[o] = W[o] * scale[o], b'[o] = b[o] * scale[o] + shift[o]. Either BN pointer

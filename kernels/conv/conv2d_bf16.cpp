@@ -1,10 +1,12 @@
 #include "kernels/conv/conv2d_bf16.h"
 
+#include "kernels/conv/winograd.h"
 #include "kernels/gemm/gemm_bf16.h"
 
 namespace exot {
 
 void convert_to_bf16(Conv2dLayer& c) {
+    if (c.winograd) convert_to_bf16(*c.winograd);
     if (c.w.bf16()) return;
     const int64_t N = c.s.cout;
     std::vector<float> b = unpack_kn(c.w);   // [K, cout], row 0 the bias when bias_row
