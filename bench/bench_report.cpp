@@ -1,5 +1,7 @@
 #include "bench/bench_report.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdarg>
 #include <cstdio>
 #include <map>
@@ -45,9 +47,11 @@ void row(std::string& out, const std::string& name, double ms, double macs, doub
 
 // The node class for the per-class table: convolutions, GEMMs (linear layers), the rest.
 std::string class_of(const NodeStats& s) {
-    if (s.kind == "conv" || s.kind == "gemm" || s.kind == "attention") return s.kind;
+    if (s.kind == "conv" || s.kind == "winograd conv" || s.kind == "gemm" || s.kind == "attention") return s.kind;
     return "other";
 }
+
+bool is_product_node(const NodeStats& s) { return s.kind == "conv" || s.kind == "winograd conv" || s.kind == "gemm"; }
 
 std::string block_key(const NodeStats& s) { return block_of(s.name); }
 
@@ -82,6 +86,14 @@ double frame_gflops(const FrameBench& b) {
     const Percentiles pe = percentiles(b.exit_aware.frame_ms);
     return pe.p50 > 0 ? 2.0 * b.exit_macs / (pe.p50 * 1e6) : 0;
 }
+
+// The same frame counted with the products it executed (Winograd: fewer than direct MACs).
+double frame_executed_gflops(const FrameBench& b) {
+    const Percentiles pe = percentiles(b.exit_aware.frame_ms);
+    return pe.p50 > 0 ? 2.0 * b.exit_executed_macs / (pe.p50 * 1e6) : 0;
+}
+
+double gflops_of(double macs, double ms) { return ms > 0 ? 2.0 * macs / (ms * 1e6) : 0; }
 
 }  // namespace
 
@@ -124,6 +136,36 @@ std::string format_bench_report(const FrameBench& b, double peak, bool per_node)
             b.exit_macs / 1e9, gflops, peak > 0 ? 100 * gflops / peak : 0,
             pn.p50 > 0 ? 100.0 * (pe.p50 - pn.p50) / pn.p50 : 0, pe.p50 > 0 ? pe.p99 / pe.p50 : 0);
 
+    if (b.exit_executed_macs < b.exit_macs * 0.999)
+        appendf(o, "  counted with the products executed (Winograd): %.2f GMAC, %.1f GFLOP/s = %.1f%% of peak\n",
+                b.exit_executed_macs / 1e9, frame_executed_gflops(b),
+                peak > 0 ? 100 * frame_executed_gflops(b) / peak : 0);
+
+    if (!b.twin.frame_ms.empty()) {
+        const Percentiles pw = percentiles(b.twin.frame_ms);
+        const bool twin_is_winograd = precision_winograd_tile(b.twin_precision) > 0;
+        const double wino_ms = twin_is_winograd ? pw.p50 : pe.p50, direct_ms = twin_is_winograd ? pe.p50 : pw.p50;
+        const double wino_exec = twin_is_winograd ? b.twin_executed_macs : b.exit_executed_macs;
+        appendf(o,
+                "\nWinograd against direct 3x3 convolutions (same run, exit-aware frame p50):\n"
+                "  %-10s (direct)   %8.2f ms  %6.1f%% of peak\n"
+                "  %-10s (Winograd) %8.2f ms  %6.1f%% of peak counted with direct MACs, %.1f%% with the %.2f GMAC "
+                "executed; %.2fx the direct frame's speed\n",
+                precision_name(twin_is_winograd ? b.precision : b.twin_precision), direct_ms,
+                peak > 0 ? 100 * gflops_of(b.exit_macs, direct_ms) / peak : 0,
+                precision_name(twin_is_winograd ? b.twin_precision : b.precision), wino_ms,
+                peak > 0 ? 100 * gflops_of(b.exit_macs, wino_ms) / peak : 0,
+                peak > 0 ? 100 * gflops_of(wino_exec, wino_ms) / peak : 0, wino_exec / 1e9,
+                wino_ms > 0 ? direct_ms / wino_ms : 0);
+    }
+    if (!b.contended.frame_ms.empty()) {
+        const Percentiles pc = percentiles(b.contended.frame_ms);
+        appendf(o,
+                "\none core busy (%s): exit-aware frame p50 %.2f ms (p90 %.2f) against %.2f ms quiet: %.2fx "
+                "(ideal with 1.5 free cores of 2: 1.33x)\n",
+                b.contend_note.c_str(), pc.p50, pc.p90, pe.p50, pe.p50 > 0 ? pc.p50 / pe.p50 : 0);
+    }
+
     const Percentiles pb = percentiles(base.frame_ms), pbt = percentiles(base.template_ms);
     appendf(o, "\nbaseline path (OpenBLAS cblas_sgemm + im2col for every conv and GEMM): %s\n",
             b.baseline_note.c_str());
@@ -150,7 +192,7 @@ std::string format_bench_report(const FrameBench& b, double peak, bool per_node)
     if (have_base) {
         int faster = 0, total = 0;
         for (size_t i = 0; i < nodes.size(); ++i) {
-            if (nodes[i].kind != "conv" && nodes[i].kind != "gemm") continue;
+            if (!is_product_node(nodes[i])) continue;
             ++total;
             faster += mean_ms(nodes[i]) < mean_ms(base.nodes[i]);
         }
@@ -159,15 +201,44 @@ std::string format_bench_report(const FrameBench& b, double peak, bool per_node)
     if (per_node) {
         o += "\nconv and GEMM nodes (search graph, mean per frame)\n";
         for (size_t i = 0; i < nodes.size(); ++i)
-            if (nodes[i].kind == "conv" || nodes[i].kind == "gemm")
+            if (is_product_node(nodes[i]))
                 row(o, nodes[i].name, mean_ms(nodes[i]), nodes[i].macs, peak,
                     have_base ? mean_ms(base.nodes[i]) : -1);
     }
     return o;
 }
 
+BenchChecks check_bench(const FrameBench& b, double before, double after) {
+    BenchChecks c;
+    char buf[512];
+    if (before > 0 && after > 0 && std::fabs(after - before) > 0.1 * std::max(before, after)) {
+        std::snprintf(buf, sizeof buf,
+                      "the FMA peak measured %.1f GFLOP/s before the frames and %.1f after (%+.0f%%): the machine's "
+                      "speed changed during the run (other load), so fractions of peak are uncertain",
+                      before, after, 100.0 * (after - before) / before);
+        c.warnings.push_back(buf);
+    }
+    const double lower = before > 0 && after > 0 ? std::min(before, after) : std::max(before, after);
+    const double executed = frame_executed_gflops(b), direct = frame_gflops(b);
+    if (lower > 0 && executed > lower) {
+        std::snprintf(buf, sizeof buf,
+                      "the frame ran at %.1f%% of the lower peak (%.1f GFLOP/s) counting the products it executed: "
+                      "more than the machine can do, so the peak loop was slowed by other load and the fractions "
+                      "of peak are too high",
+                      100 * executed / lower, lower);
+        c.warnings.push_back(buf);
+    } else if (lower > 0 && direct > lower) {
+        std::snprintf(buf, sizeof buf,
+                      "the frame is at %.1f%% of peak counted with direct-convolution MACs only because Winograd "
+                      "computes fewer products: %.1f%% counted with the products executed",
+                      100 * direct / lower, 100 * executed / lower);
+        c.notes.push_back(buf);
+    }
+    return c;
+}
+
 std::string bench_json(const FrameBench& b, const PeakGflops& peak, int threads, Precision precision, int frames,
-                       const ParallelTrackersFigures& side) {
+                       const ParallelTrackersFigures& side, double peak_after, const BenchChecks& checks) {
     // %.6g: the figures as they have always been written (an ostream's default precision).
     auto num = [](double v) { return json_number(v, 6); };
     const FrameTimings& ex = b.exit_aware;
@@ -190,6 +261,35 @@ std::string bench_json(const FrameBench& b, const PeakGflops& peak, int threads,
     field("peak_gflops_bf16", num(peak.bf16));
     field("frame_gmac", num(b.exit_macs / 1e9));
     field("frame_gflops", num(frame_gflops(b)));
+    field("frame_executed_gmac", num(b.exit_executed_macs / 1e9));
+    field("frame_executed_gflops", num(frame_executed_gflops(b)));
+    field("peak_gflops_after", peak_after > 0 ? num(peak_after) : "null");
+    if (!b.twin.frame_ms.empty()) {
+        field("twin_precision", json_string(precision_name(b.twin_precision)));
+        field("twin_frame_ms_p50", num(percentiles(b.twin.frame_ms).p50));
+        field("twin_frame_executed_gmac", num(b.twin_executed_macs / 1e9));
+    } else {
+        field("twin_precision", "null");
+        field("twin_frame_ms_p50", "null");
+        field("twin_frame_executed_gmac", "null");
+    }
+    if (!b.contended.frame_ms.empty()) {
+        const double q = pe.p50, c = percentiles(b.contended.frame_ms).p50;
+        field("contended_frame_ms_p50", num(c));
+        field("contended_ratio", num(q > 0 ? c / q : 0));
+        field("contend", json_string(b.contend_note));
+    } else {
+        field("contended_frame_ms_p50", "null");
+        field("contended_ratio", "null");
+        field("contend", "null");
+    }
+    auto list = [&](const std::vector<std::string>& v) {
+        std::string s = "[";
+        for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + json_string(v[i]);
+        return s + "]";
+    };
+    field("warnings", list(checks.warnings));
+    field("notes", list(checks.notes));
     field("threads", std::to_string(threads));
     field("precision", json_string(precision_name(precision)));
     field("isa", json_string(isa_name(active_isa())));

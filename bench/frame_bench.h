@@ -27,16 +27,19 @@ struct FrameTimings {
     std::vector<double> odin_ms;      // the ODIN step (input gradient, perturbation, re-run)
     std::vector<double> template_ms;  // template updates (only when timed)
     std::vector<NodeStats> nodes;     // the search graph's nodes over the timed frames
-    double search_macs = 0;           // of the search graph, per frame
+    double search_macs = 0;           // of the search graph, per frame (direct-convolution MACs)
+    double search_executed_macs = 0;  // the products it computes (fewer where Winograd runs)
+    double ood_executed_macs = 0;     // the same for the OOD head's forward
 };
 
 // Tracks `count` frames from frames[1..] (cycled), initialised on frames[0] at `init`; with
 // `time_template` also times the template update on its own, max(5, count / 4) times.
 // gemm_kernels: null for ours, else the set the network's GEMM and convolution nodes call
-// (the OpenBLAS baseline's, bench/openblas_baseline.h).
+// (the OpenBLAS baseline's, bench/openblas_baseline.h). A progress line naming `label` goes to
+// stderr when the run starts and then every 2 s.
 FrameTimings time_frames(const std::shared_ptr<const ExotWeights>& weights, const std::vector<Image>& frames,
                          const Box& init, int count, bool odin, bool time_template,
-                         const GemmKernelSet* gemm_kernels = nullptr);
+                         const GemmKernelSet* gemm_kernels = nullptr, const char* label = "frames");
 
 // GFLOP/s of the register-only loops (bench/fma_peak.h) on `threads` threads, and the one the
 // figures are taken against: the active ISA's FMA peak, or vdpbf16ps's with bf16.
@@ -51,7 +54,13 @@ struct FrameBenchSettings {
     int threads = 1;
     int count = 40;         // timed frames per run
     bool baseline = true;   // run the OpenBLAS baseline when this build has it
+    bool twin = true;       // also time the exit-aware frame with the other convolution algorithm
+    bool contend = false;   // also time it with one core kept busy by a spinning thread
 };
+
+// The precision with the same number format and the other 3x3 convolution algorithm
+// (fp32 <-> fp32-fast, bf16 <-> bf16-fast): Winograd against direct in one run.
+Precision winograd_twin(Precision p);
 
 struct FrameBench {
     FrameTimings exit_aware, no_odin, baseline;
@@ -61,6 +70,16 @@ struct FrameBench {
     double ood_macs = 0;             // the OOD head's forward
     double template_macs = 0;        // the template graph
     double exit_macs = 0;            // the exit-aware frame: search graph, head, ODIN step
+    double exit_executed_macs = 0;   // the same counting the products actually computed
+
+    // The exit-aware frame with the twin precision (settings.twin), and its executed products.
+    Precision precision = Precision::FP32, twin_precision = Precision::FP32;
+    FrameTimings twin;
+    double twin_executed_macs = 0;
+
+    // settings.contend: the exit-aware frame again while a busy loop holds one core.
+    FrameTimings contended;
+    std::string contend_note;        // what the busy loop was
 };
 
 // The three runs. The baseline is fp32 sgemm: it runs on fp32 weights whatever the precision.

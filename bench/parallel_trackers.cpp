@@ -2,6 +2,7 @@
 
 #include <exot/exot.h>  // the public API: Trackers as an embedding program runs them
 #include "tracker/api/image_view.h"
+#include "tracker/api/precision_map.h"
 
 #include <algorithm>
 #include <atomic>
@@ -57,7 +58,7 @@ ParallelTrackersFigures measure_parallel_trackers(const std::string& weights_pat
     if (trackers < 2 || count < 1 || frames.empty())
         throw std::invalid_argument("measure_parallel_trackers: needs >= 2 trackers, >= 1 frame to time and a frame");
     const auto model =
-        api::Model::load(weights_path, precision == Precision::BF16 ? api::Precision::BF16 : api::Precision::FP32);
+        api::Model::load(weights_path, api::api_precision(precision));
     ParallelTrackersFigures f;
     f.trackers = trackers;
     f.frames = count;

@@ -158,6 +158,16 @@ void Graph::reset_stats() {
     }
 }
 
+void Graph::set_executed_macs(double macs) {
+    if (!stats_.empty()) stats_.back().executed_macs = macs;
+}
+
+double Graph::total_executed_macs() const {
+    double m = 0;
+    for (const NodeStats& s : stats_) m += s.executed_macs >= 0 ? s.executed_macs : s.macs;
+    return m;
+}
+
 double Graph::total_macs() const {
     double m = 0;
     for (const NodeStats& s : stats_) m += s.macs;

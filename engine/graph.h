@@ -25,6 +25,9 @@ struct NodeStats {
     double macs = 0;      // multiply-accumulates per run, counted from the shapes
     double total_ms = 0;  // accumulated over runs since reset_stats()
     int64_t runs = 0;
+    // The products the node's algorithm actually computes, where that differs from `macs`
+    // (a Winograd convolution computes fewer); negative: the same as macs.
+    double executed_macs = -1;
 };
 
 class Graph {
@@ -50,6 +53,8 @@ public:
     // reader and in is neither external nor kept; otherwise out gets its own buffer. The op
     // must be correct either way.
     void reuse_buffer(ValueId out, ValueId in);
+    // The last node added computes `macs` products instead of its counted ones (NodeStats).
+    void set_executed_macs(double macs);
 
     // Assigns arena offsets (greedy by size over lifetime intervals) and allocates once.
     void plan();
@@ -65,6 +70,7 @@ public:
     const std::vector<NodeStats>& stats() const { return stats_; }
     void reset_stats();
     double total_macs() const;
+    double total_executed_macs() const;   // executed_macs where set, else macs
     size_t arena_bytes() const { return arena_bytes_; }
     // What the planned values would take without sharing (to report the plan's saving).
     size_t unplanned_bytes() const;

@@ -3,6 +3,7 @@
 #include <immintrin.h>
 
 #include <algorithm>
+#include <chrono>
 #include <memory>
 
 namespace exot {
@@ -24,6 +25,29 @@ ThreadPool::~ThreadPool() {
 
 namespace {
 constexpr uint64_t pack_range(uint64_t lo, uint64_t hi) { return hi << 32 | lo; }
+
+// Spin budgets, in time rather than pause counts (a pause takes 10 to 150 cycles depending on
+// the core). A worker spins this long after a job for the next one, then sleeps: the graph's
+// nodes follow each other within microseconds, but a longer spin would only take CPU time from
+// whatever else runs on the core (a robot PC's camera driver or control loop).
+constexpr auto kWorkerSpin = std::chrono::microseconds(100);
+// The caller, out of tasks, spins this long for the workers still finishing theirs, then
+// yields between checks: a worker that shares the caller's core can only finish if the caller
+// lets it run.
+constexpr auto kCallerSpin = std::chrono::microseconds(20);
+
+// Spins with pauses until done() or the budget has passed; returns done().
+template <class Done>
+bool spin_until(Done done, std::chrono::microseconds budget) {
+    const auto end = std::chrono::steady_clock::now() + budget;
+    for (;;) {
+        for (int i = 0; i < 64; ++i) {
+            if (done()) return true;
+            _mm_pause();
+        }
+        if (std::chrono::steady_clock::now() >= end) return done();
+    }
+}
 }  // namespace
 
 // The caller takes tasks from the front of the range, the workers from the back. Nodes split
@@ -61,11 +85,8 @@ void ThreadPool::worker_loop(int index) {
     uint64_t seen = 0;
     for (;;) {
         // Spin a little: the next node's job usually follows within microseconds.
-        uint64_t g = generation_.load(std::memory_order_acquire);
-        for (int spin = 0; g == seen && spin < 20000; ++spin) {
-            _mm_pause();
-            g = generation_.load(std::memory_order_acquire);
-        }
+        uint64_t g = seen;
+        spin_until([&] { return (g = generation_.load(std::memory_order_acquire)) != seen; }, kWorkerSpin);
         if (g == seen) {
             std::unique_lock<std::mutex> lk(mu_);
             cv_.wait(lk, [&] { return generation_.load() != seen; });
@@ -112,7 +133,9 @@ void ThreadPool::parallel_for(int64_t n, const std::function<void(int64_t, int)>
     run_tasks(0);
     // No tasks left: close the job and wait for the workers that joined it.
     const int joined = joined_.fetch_or(kClosed, std::memory_order_acq_rel) & ~kClosed;
-    while (finished_.load(std::memory_order_acquire) != joined) _mm_pause();
+    auto all_done = [&] { return finished_.load(std::memory_order_acquire) == joined; };
+    if (!spin_until(all_done, kCallerSpin))
+        while (!all_done()) std::this_thread::yield();
     job_ = nullptr;
     std::exception_ptr error;
     {

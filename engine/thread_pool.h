@@ -2,10 +2,13 @@
 // which pool a computation runs on (current_pool, PoolScope, the process pool).
 //
 // parallel_for(n, fn) runs fn(task, worker) for task in [0, n) on the calling thread plus
-// the pool's workers; tasks are handed out from one atomic range, the caller taking them from
-// the front and the workers from the back (see take_task). Workers spin for a
-// short while after each job before sleeping, because the graph launches hundreds of small
-// jobs per frame and a futex wake-up per node would cost more than many of the nodes.
+// the pool's workers; tasks are handed out one at a time from one atomic range as threads free
+// up, the caller taking them from the front and the workers from the back (see take_task), so
+// a thread slowed down by another process on its core simply takes fewer of them (callers cut
+// their work into several tasks per thread for that: gemm_driver.h's make_grid). Workers spin
+// for about 100 us after each job before sleeping, because the graph launches hundreds of small
+// jobs per frame and a futex wake-up per node would cost more than many of the nodes; the
+// caller, once out of tasks, spins briefly for the joined workers and then yields to them.
 // A worker joins a job only while it is open: the caller closes it once it has run out of
 // tasks and then waits only for the workers that joined, so a worker that the OS has not
 // scheduled in time (another process on the core) never holds the caller up.

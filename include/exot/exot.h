@@ -69,7 +69,9 @@ struct Options {
 // The arithmetic of the network. FP32 (the default) reproduces the reference's rounding; BF16
 // holds the weights in bfloat16 and rounds the activations entering each convolution and
 // linear layer to it, with fp32 sums (about twice as fast; needs a CPU with AVX512_BF16).
-enum class Precision { FP32, BF16 };
+// FP32_FAST and BF16_FAST run the 3x3 stride-1 convolutions as Winograd (fewer products,
+// results within about 1e-5 (fp32) of the direct convolution's scale; not the parity mode).
+enum class Precision { FP32, BF16, FP32_FAST, BF16_FAST };
 
 // Loaded, packed weights. Immutable once loaded: any number of Trackers, in any threads,
 // share one Model.

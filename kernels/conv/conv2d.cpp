@@ -266,6 +266,16 @@ bool winograd_selected(const Conv2dLayer& c, int H, int W) {
     return c.winograd && static_cast<int64_t>(H) * W >= 16;
 }
 
+double conv2d_executed_macs(const Conv2dLayer& c, int H, int W) {
+    const int Ho = conv_out_size(H, c.s.kh, c.s.stride, c.s.pad), Wo = conv_out_size(W, c.s.kw, c.s.stride, c.s.pad);
+    if (winograd_selected(c, H, W)) {
+        const int m = c.winograd->m;
+        const double tiles = double((Ho + m - 1) / m) * double((Wo + m - 1) / m);
+        return double(c.winograd->points()) * tiles * c.s.cin * c.s.cout;
+    }
+    return double(Ho) * Wo * c.s.cout * c.s.cin * c.s.kh * c.s.kw;
+}
+
 bool conv2d_residual_may_be_output(const Conv2dLayer& c, int H, int W) {
     if (c.w.empty()) return false;
     if (winograd_selected(c, H, W)) return true;   // each pixel's residual is read just before it is written

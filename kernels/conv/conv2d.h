@@ -71,6 +71,9 @@ bool use_winograd(Conv2dLayer& c, int m);
 // The planner's choice for one node: Winograd when the layer has it and the map is large
 // enough for the tiles to pay (false otherwise: the direct paths below).
 bool winograd_selected(const Conv2dLayer& c, int H, int W);
+// The multiply-adds conv2d_nhwc computes for an H x W input: the Winograd products where it is
+// selected, else the direct count Ho * Wo * cout * kh * kw * cin.
+double conv2d_executed_macs(const Conv2dLayer& c, int H, int W);
 
 // w_oihw: [cout, cin, kh, kw]. A folded frozen BatchNorm (y = conv(x) * scale + shift) is
 // merged here: W'[o] = W[o] * scale[o], b'[o] = b[o] * scale[o] + shift[o]. Either BN pointer

@@ -38,13 +38,14 @@ Grid make_grid(int64_t M, int64_t N, int mr, int width, int threads, bool rows_f
     g.bm = (g.m_tiles + mc_tiles - 1) / mc_tiles;
     g.bn = (g.n_panels + nc_panels - 1) / nc_panels;
     if (threads > 1) {
-        // Few tasks: make their count a multiple of the thread count so no thread idles at the
-        // end. Split the side whose operand is larger (each task reads all of the other side's
+        // Few tasks: at least tasks_per_thread per thread (so a thread slowed by another process
+        // takes fewer of them), their count a multiple of the thread count so no thread idles at
+        // the end. Split the side whose operand is larger (each task reads all of the other side's
         // block): M when A is the bigger matrix (or its rows are generated, which is costly to
         // repeat), N when the weights are.
-        const int64_t few = 8 * threads;
+        const int64_t few = 8 * threads, want = std::min(few, g_blocking.tasks_per_thread * threads);
         const bool prefer_m = rows_filled || M >= N;
-        while (g.tasks() % threads != 0 && g.tasks() < few) {
+        while (g.tasks() < few && (g.tasks() % threads != 0 || g.tasks() < want)) {
             const bool can_m = g.bm < g.m_tiles, can_n = g.bn < g.n_panels;
             if (can_m && (prefer_m || !can_n)) ++g.bm;
             else if (can_n) ++g.bn;

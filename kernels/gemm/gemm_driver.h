@@ -48,6 +48,10 @@ struct Blocking {
     int64_t mc = 168;
     int64_t nc = 512;
     int64_t alias_bytes = 4096;   // fp32 A row strides that are multiples of this are copied (0: never)
+    // Threaded products are cut into at least this many tasks per thread (when the output has
+    // that many tiles), handed out as threads free up: a thread slowed by another process on its
+    // core then takes fewer, instead of the others waiting for its half.
+    int64_t tasks_per_thread = 4;
 };
 extern Blocking g_blocking;
 // Overrides the blocking for measurements (values <= 0 keep the current one; alias_bytes = 0

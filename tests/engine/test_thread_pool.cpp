@@ -177,3 +177,29 @@ TEST_CASE("parallel_range runs on the current pool") {
     CHECK(chunks == 2);
     CHECK(outside_job == 0);
 }
+
+TEST_CASE("tasks go to whichever thread is free: a stalled worker takes one task, the caller the rest") {
+    ThreadPool pool(2);
+    std::atomic<int> by_worker{0}, by_caller{0};
+    std::atomic<bool> worker_started{false};
+    // The first task a worker takes stalls it (as a thread whose core another process holds);
+    // the caller must not wait for that thread's share but take every other task itself.
+    pool.parallel_for(64, [&](int64_t, int w) {
+        if (w != 0) {
+            if (!worker_started.exchange(true)) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+            ++by_worker;
+        } else {
+            // Give the worker time to join so it really holds a task while the caller works.
+            if (by_caller == 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+            ++by_caller;
+        }
+    });
+    CHECK(by_worker + by_caller == 64);
+    if (worker_started) {
+        CHECK(by_worker <= 2);   // the stalled task, and at most one more after it woke
+        CHECK(by_caller >= 62);
+    } else {
+        MESSAGE("the worker never joined (machine busy): the caller ran all 64 tasks");
+        CHECK(by_caller == 64);
+    }
+}

@@ -10,6 +10,7 @@
 #include "tracker/model/exot_network.h"
 #include "tracker/core/tracking_loop.h"
 #include "tracker/io/image_codec.h"
+#include "tracker/api/precision_map.h"
 
 #ifndef EXOT_VERSION
 #define EXOT_VERSION "unknown"
@@ -62,7 +63,7 @@ std::shared_ptr<const Model> Model::load(const std::string& path) { return load(
 std::shared_ptr<const Model> Model::load(const std::string& path, Precision precision) {
     auto impl = std::make_unique<Impl>();
     try {
-        impl->weights = ExotWeights::load(path, precision == Precision::BF16 ? exot::Precision::BF16 : exot::Precision::FP32);
+        impl->weights = ExotWeights::load(path, internal_precision(precision));
     } catch (const std::runtime_error&) {
         throw;
     } catch (const std::exception& e) {
@@ -79,7 +80,7 @@ int Model::default_exit_window() const { return impl_->weights->cfg.exit_window;
 double Model::default_exit_threshold() const { return impl_->weights->cfg.exit_threshold; }
 
 Precision Model::precision() const {
-    return impl_->weights->precision == exot::Precision::BF16 ? Precision::BF16 : Precision::FP32;
+    return api_precision(impl_->weights->precision);
 }
 
 std::string Model::describe() const {

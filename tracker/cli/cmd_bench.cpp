@@ -22,16 +22,22 @@ namespace {
 
 const char* kBenchUsage =
     "usage: exot bench --weights W.exot [--frames DIR] [--threads N] [--frames-count N] [--json FILE]\n"
-    "                  [--isa avx512|avx2|scalar] [--precision fp32|bf16] [--no-baseline] [--nodes] [--trackers T]\n"
+    "                  [--isa avx512|avx2|scalar] [--precision fp32|bf16|fp32-fast|bf16-fast] [--no-baseline]\n"
+    "                  [--no-twin] [--contend] [--nodes] [--trackers T]\n"
     "DIR defaults to data/demo_clip (the bundled clip); frames are cycled if N exceeds them.\n"
     "--no-baseline skips the OpenBLAS baseline run; --nodes prints every conv and GEMM node.\n"
-    "--trackers T also measures T trackers side by side (1 thread each, one model) against one alone.";
+    "The exit-aware frame is also timed with the other 3x3 convolution algorithm (fp32 <-> fp32-fast,\n"
+    "bf16 <-> bf16-fast: direct against Winograd) unless --no-twin.\n"
+    "--contend also times it while a spinning thread keeps one core busy, and prints the ratio.\n"
+    "--trackers T also measures T trackers side by side (1 thread each, one model) against one alone.\n"
+    "Progress goes to stderr; the FMA peak is measured before and after the frames, with a warning\n"
+    "when the two differ by more than 10% or the frame beats the peak counting the products it executed.";
 
 }  // namespace
 
 int cmd_bench(int argc, char** argv) {
     CliArgs a(argc, argv, {"weights", "frames", "threads", "frames-count", "json", "isa", "precision", "trackers"},
-              {"help", "no-baseline", "nodes"});
+              {"help", "no-baseline", "nodes", "no-twin", "contend"});
     if (a.flag("help")) {
         std::puts(kBenchUsage);
         return 0;
@@ -43,7 +49,7 @@ int cmd_bench(int argc, char** argv) {
     const int side_by_side = a.has("trackers") ? a.integer("trackers", 2, 2, 64) : 0;
     const std::string precision = a.str("precision", "fp32");
     Precision prec;
-    if (!parse_precision(precision, &prec)) throw UsageError("--precision must be fp32 or bf16");
+    if (!parse_precision(precision, &prec)) throw UsageError("--precision must be fp32, bf16, fp32-fast or bf16-fast");
     if (a.has("isa")) {
         Isa isa;
         if (!parse_isa(a.str("isa"), &isa)) throw UsageError("--isa must be avx512, avx2 or scalar");
@@ -58,6 +64,7 @@ int cmd_bench(int argc, char** argv) {
 
     std::printf("exot bench: %s, %d threads, isa %s, precision %s, %d timed frames from %s\n", weights_path.c_str(),
                 threads, isa_name(active_isa()), precision.c_str(), count, dir.c_str());
+    std::fprintf(stderr, "exot bench: measuring the FMA peak\n");
     const PeakGflops peak = measure_peak_gflops(threads, prec);
     std::printf("FMA peak (register-only loop, %d threads): avx512 %.1f GFLOP/s, avx2 %.1f GFLOP/s, "
                 "avx512_bf16 vdpbf16ps %.1f GFLOP/s; using %.1f\n",
@@ -69,15 +76,26 @@ int cmd_bench(int argc, char** argv) {
     settings.threads = threads;
     settings.count = count;
     settings.baseline = !a.flag("no-baseline");
+    settings.twin = !a.flag("no-twin") && (!precision_is_bf16(winograd_twin(prec)) || bf16_available());
+    settings.contend = a.flag("contend");
     const FrameBench b = run_frame_bench(settings, frames, init);
+    std::fprintf(stderr, "exot bench: measuring the FMA peak again\n");
+    const double peak_after = measure_peak_gflops(threads, prec).used;
     std::fputs(format_bench_report(b, peak.used, a.flag("nodes")).c_str(), stdout);
+    std::printf("\nFMA peak of this precision: %.1f GFLOP/s before the frames, %.1f after\n", peak.used, peak_after);
+    const BenchChecks checks = check_bench(b, peak.used, peak_after);
+    for (const std::string& n : checks.notes) std::printf("note: %s\n", n.c_str());
+    for (const std::string& w : checks.warnings) {
+        std::printf("warning: %s\n", w.c_str());
+        std::fprintf(stderr, "exot bench: warning: %s\n", w.c_str());
+    }
     const ParallelTrackersFigures side =
         side_by_side ? measure_parallel_trackers(weights_path, prec, frames, init, side_by_side, count)
                      : ParallelTrackersFigures{};
     if (side.trackers) std::printf("\n%s\n", describe(side).c_str());
 
     if (a.has("json")) {
-        write_text_file(a.str("json"), bench_json(b, peak, threads, prec, count, side));
+        write_text_file(a.str("json"), bench_json(b, peak, threads, prec, count, side, peak_after, checks));
         std::printf("\nwrote %s\n", a.str("json").c_str());
     }
     return 0;

@@ -25,7 +25,8 @@ std::shared_ptr<const ExotWeights> ExotWeights::load(std::shared_ptr<const Weigh
     w->confidence = load_confidence_head(*file, w->cfg, w->store);
     if (w->cfg.ood_head) w->ood = load_ood_head(*file, w->cfg, w->store);
     w->precision = precision;
-    if (precision == Precision::BF16) convert_to_bf16(w->store);
+    if (const int m = precision_winograd_tile(precision)) use_winograd(w->store, m);
+    if (precision_is_bf16(precision)) convert_to_bf16(w->store);
     return w;
 }
 

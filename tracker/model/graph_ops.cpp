@@ -28,10 +28,13 @@ FeatureMap add_conv(Graph& g, const GemmKernelSet& k, const std::string& name, c
     const ValueId o = out.id;
     Graph* gp = &g;
     const auto conv2d = k.conv2d;
-    g.add_node(name, "conv", inputs, outputs, macs, [=] {
+    // A substitute kernel set (the OpenBLAS baseline) runs its own convolution, never Winograd.
+    const bool winograd = conv2d == our_gemm_kernels().conv2d && winograd_selected(conv, in.h, in.w);
+    g.add_node(name, winograd ? "winograd conv" : "conv", inputs, outputs, macs, [=] {
         conv2d(*c, gp->data(src.id), src.h, src.w, gp->data(o), residual >= 0 ? gp->data(residual) : nullptr,
                     relu, scratch >= 0 ? gp->data(scratch) : nullptr);
     });
+    if (winograd) g.set_executed_macs(conv2d_executed_macs(conv, in.h, in.w));
     return out;
 }
 

@@ -10,21 +10,43 @@
 namespace exot {
 
 bool parse_precision(const std::string& s, Precision* out) {
-    if (s == "fp32") { *out = Precision::FP32; return true; }
-    if (s == "bf16") { *out = Precision::BF16; return true; }
+    for (Precision p : {Precision::FP32, Precision::BF16, Precision::FP32_FAST, Precision::BF16_FAST})
+        if (s == precision_name(p)) {
+            *out = p;
+            return true;
+        }
     return false;
 }
 
-const char* precision_name(Precision p) { return p == Precision::BF16 ? "bf16" : "fp32"; }
+const char* precision_name(Precision p) {
+    switch (p) {
+        case Precision::BF16: return "bf16";
+        case Precision::FP32_FAST: return "fp32-fast";
+        case Precision::BF16_FAST: return "bf16-fast";
+        case Precision::FP32: break;
+    }
+    return "fp32";
+}
+
+bool precision_is_bf16(Precision p) { return p == Precision::BF16 || p == Precision::BF16_FAST; }
+
+int precision_winograd_tile(Precision p) {
+    return p == Precision::FP32_FAST ? 4 : p == Precision::BF16_FAST ? 2 : 0;
+}
+
+void use_winograd(LayerStore& store, int m) {
+    for (Conv2dLayer& c : store.convs) use_winograd(c, m);
+}
 
 void require_precision(Precision p) {
-    if (p != Precision::BF16 || bf16_available()) return;
+    if (!precision_is_bf16(p) || bf16_available()) return;
     const CpuFeatures& f = cpu_features();
     if (!f.avx512_bf16)
-        throw std::runtime_error("precision bf16 needs AVX512_BF16 (vdpbf16ps), which this CPU does not have; "
-                                 "use --precision fp32");
-    throw std::runtime_error(std::string("precision bf16 needs the AVX-512 kernels, but the active ISA is ") +
-                             isa_name(active_isa()) + " (EXOT_ISA or --isa); use --precision fp32");
+        throw std::runtime_error(std::string("precision ") + precision_name(p) +
+                                 " needs AVX512_BF16 (vdpbf16ps), which this CPU does not have; use --precision fp32");
+    throw std::runtime_error(std::string("precision ") + precision_name(p) +
+                             " needs the AVX-512 kernels, but the active ISA is " + isa_name(active_isa()) +
+                             " (EXOT_ISA or --isa); use --precision fp32");
 }
 
 void convert_to_bf16(LayerStore& store) {

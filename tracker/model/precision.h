@@ -1,6 +1,9 @@
 // The arithmetic the network's weights are prepared for: fp32 (the default, the parity mode that
 // reproduces PyTorch's rounding) or bf16 (weights held in bfloat16, activations rounded to bf16 as
 // each GEMM stages them, sums and everything outside the GEMMs in fp32; needs AVX512_BF16).
+// The -fast variants run the 3x3 stride-1 convolutions as Winograd (kernels/conv/winograd.h):
+// fp32-fast with F(4,3) (about 1e-5 of the output scale from the direct sum, so not the parity
+// mode), bf16-fast with F(2,3) (F(4,3) amplifies bf16's rounding to several percent).
 #pragma once
 
 #include <string>
@@ -9,10 +12,19 @@ namespace exot {
 
 struct LayerStore;
 
-enum class Precision { FP32, BF16 };
+enum class Precision { FP32, BF16, FP32_FAST, BF16_FAST };
 
+// "fp32", "bf16", "fp32-fast", "bf16-fast".
 bool parse_precision(const std::string& s, Precision* out);
 const char* precision_name(Precision p);
+// Whether p holds its weights in bf16 (and needs AVX512_BF16).
+bool precision_is_bf16(Precision p);
+// The Winograd output tile of p's 3x3 stride-1 convolutions: 4, 2, or 0 for direct convolution.
+int precision_winograd_tile(Precision p);
+
+// Attaches Winograd weights (tile m) to every 3x3 stride-1 convolution of the store that takes
+// them (use_winograd, kernels/conv/conv2d.h); before any bf16 conversion.
+void use_winograd(LayerStore& store, int m);
 
 // Throws std::runtime_error with the reason when this CPU (and the active ISA) cannot run p.
 void require_precision(Precision p);
