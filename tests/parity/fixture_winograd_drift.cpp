@@ -1,8 +1,8 @@
 // Winograd against direct convolution on clip_a with the seed-1 ST50, both replayed on the
 // reference's crop states and template updates (every frame sees the same crop in both):
 //   - fp32-fast (F(4,3)) against fp32 (the parity mode): the bottleneck feature of the search
-//     crop within 1e-3 relative L2, the OOD score and the perturbed score within 1e-3 of
-//     max(1, |score|), the same exit decision on every frame;
+//     crop within 1e-5 relative L2, the OOD score and the perturbed score within 1e-5 of
+//     max(1, |score|) (measured: 9.3e-7 and 9.4e-7), the same exit decision on every frame;
 //   - bf16-fast (F(2,3)) against bf16 (where AVX512_BF16 runs): within 2e-2 and 1e-2, the bf16
 //     drift test's bounds.
 // Boxes are reported, not bounded (see fixture_bf16_drift.cpp: on these synthetic weights the
@@ -78,7 +78,7 @@ void compare(Precision direct_p, Precision wino_p, double feat_bound, double sco
 
 TEST_CASE("fp32-fast (Winograd F(4,3)) against fp32 on the fixture clip (replayed crops)") {
     set_num_threads(std::min(2, hardware_threads()));
-    compare(Precision::FP32, Precision::FP32_FAST, 1e-3, 1e-3);
+    compare(Precision::FP32, Precision::FP32_FAST, 1e-5, 1e-5);
     set_num_threads(1);
 }
 
