@@ -159,11 +159,11 @@ std::string format_bench_report(const FrameBench& b, double peak, bool per_node)
                 wino_ms > 0 ? direct_ms / wino_ms : 0);
     }
     if (!b.contended.frame_ms.empty()) {
-        const Percentiles pc = percentiles(b.contended.frame_ms);
+        const Percentiles pc = percentiles(b.contended.frame_ms), pq = percentiles(b.contend_quiet_ms);
         appendf(o,
-                "\none core busy (%s): exit-aware frame p50 %.2f ms (p90 %.2f) against %.2f ms quiet: %.2fx "
-                "(ideal with 1.5 free cores of 2: 1.33x)\n",
-                b.contend_note.c_str(), pc.p50, pc.p90, pe.p50, pe.p50 > 0 ? pc.p50 / pe.p50 : 0);
+                "\none core busy (%s; quiet and busy rounds alternating): exit-aware frame p50 %.2f ms (p90 %.2f) "
+                "against %.2f ms quiet: %.2fx (ideal with 1.5 free cores of 2: 1.33x)\n",
+                b.contend_note.c_str(), pc.p50, pc.p90, pq.p50, pq.p50 > 0 ? pc.p50 / pq.p50 : 0);
     }
 
     const Percentiles pb = percentiles(base.frame_ms), pbt = percentiles(base.template_ms);
@@ -274,11 +274,13 @@ std::string bench_json(const FrameBench& b, const PeakGflops& peak, int threads,
         field("twin_frame_executed_gmac", "null");
     }
     if (!b.contended.frame_ms.empty()) {
-        const double q = pe.p50, c = percentiles(b.contended.frame_ms).p50;
+        const double q = percentiles(b.contend_quiet_ms).p50, c = percentiles(b.contended.frame_ms).p50;
+        field("contend_quiet_frame_ms_p50", num(q));
         field("contended_frame_ms_p50", num(c));
         field("contended_ratio", num(q > 0 ? c / q : 0));
         field("contend", json_string(b.contend_note));
     } else {
+        field("contend_quiet_frame_ms_p50", "null");
         field("contended_frame_ms_p50", "null");
         field("contended_ratio", "null");
         field("contend", "null");

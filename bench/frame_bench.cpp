@@ -140,10 +140,20 @@ FrameBench run_frame_bench(const FrameBenchSettings& s, const std::vector<Image>
     auto weights = ExotWeights::load(s.weights_path, s.precision);
     b.exit_aware = time_frames(weights, frames, init, s.count, true, true, nullptr, "exit-aware frames");
     if (s.contend) {
-        const BusyCore busy;
-        b.contend_note = busy.description();
-        b.contended = time_frames(weights, frames, init, s.count, true, false, nullptr,
-                                  "exit-aware frames, one core busy");
+        // Quiet and busy rounds alternate, so a change in the machine's other load during the
+        // run weighs on both figures alike.
+        constexpr int kRounds = 4;
+        const int per_round = std::max(1, s.count / kRounds);
+        for (int r = 0; r < kRounds; ++r) {
+            const FrameTimings q = time_frames(weights, frames, init, per_round, true, false, nullptr,
+                                               "exit-aware frames, quiet round");
+            b.contend_quiet_ms.insert(b.contend_quiet_ms.end(), q.frame_ms.begin(), q.frame_ms.end());
+            const BusyCore busy;
+            b.contend_note = busy.description();
+            const FrameTimings c = time_frames(weights, frames, init, per_round, true, false, nullptr,
+                                               "exit-aware frames, one core busy");
+            b.contended.frame_ms.insert(b.contended.frame_ms.end(), c.frame_ms.begin(), c.frame_ms.end());
+        }
     }
     b.no_odin = time_frames(weights, frames, init, s.count, false, false, nullptr, "frames without the ODIN step");
     if (s.twin) {

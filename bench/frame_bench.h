@@ -77,7 +77,9 @@ struct FrameBench {
     FrameTimings twin;
     double twin_executed_macs = 0;
 
-    // settings.contend: the exit-aware frame again while a busy loop holds one core.
+    // settings.contend: the exit-aware frame in alternating rounds, quiet and while a busy loop
+    // holds one core (only frame_ms of `contended` is filled).
+    std::vector<double> contend_quiet_ms;
     FrameTimings contended;
     std::string contend_note;        // what the busy loop was
 };
