@@ -1,13 +1,12 @@
 #include "tracker/eval/eval_merge.h"
 
-#include "tracker/io/atomic_file.h"
-#include "tracker/io/text_file.h"
-
 #include <filesystem>
 #include <optional>
 #include <stdexcept>
 
 #include "tracker/eval/eval_files.h"
+#include "tracker/io/atomic_file.h"
+#include "tracker/io/text_file.h"
 
 namespace exot {
 namespace fs = std::filesystem;
@@ -31,7 +30,7 @@ void copy_result(const std::string& from, const std::string& to, const std::stri
         fs::create_directories(dst.parent_path(), ec);
         if (ec) throw std::runtime_error(dst.string() + ": cannot create its folder (" + ec.message() + ")");
         // Bounded read of a regular file, complete-or-absent write (tracker/io/atomic_file.h).
-        write_file_atomically(dst.string(), read_text_file(src.string()));
+        write_file_atomically(dst.string(), read_text_file(src.string(), "shard result"));
     }
 }
 
