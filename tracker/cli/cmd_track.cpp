@@ -349,7 +349,7 @@ int run_track(const CliArgs& a, bool jsonl, bool* stdout_ok) {
     if (jsonl) {
         char extra[256];
         std::snprintf(extra, sizeof extra, "\"reason\":%s,\"frames\":%zu,\"tracked\":%zu,\"dropped\":%ld,\"frame_errors\":%ld",
-                      json_string(summary.end).c_str(), summary.frames, ms.size(), summary.dropped,
+                      json_string(summary.end).c_str(), summary.frames, summary.ms.count(), summary.dropped,
                       summary.frame_errors);
         put_json_line(format_event("end", "", extra));
     }
