@@ -30,6 +30,12 @@ endfunction()
 exot_script_test(make_seed1_weights make_seed1_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
 set_tests_properties(make_seed1_weights PROPERTIES FIXTURES_SETUP seed1 SKIP_RETURN_CODE 77 TIMEOUT 600)
 
+# Writes testdata/variants/VARIANT.exot for each OOD-head variant with reference data (the
+# fixtures' variants/variants.tsv), from the seed-1 checkpoints of their manifests.
+exot_script_test(make_variant_weights make_variant_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
+set_tests_properties(make_variant_weights PROPERTIES FIXTURES_SETUP variants FIXTURES_REQUIRED seed1
+  SKIP_RETURN_CODE 77 TIMEOUT 900)
+
 # Writes testdata/tiny.exot: a small seeded model for the unit tests (no fixtures needed).
 exot_script_test(make_tiny_weights make_tiny_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
 set_tests_properties(make_tiny_weights PROPERTIES FIXTURES_SETUP tiny TIMEOUT 300)
@@ -58,6 +64,7 @@ foreach(src ${FIXTURE_TESTS})
   set_tests_properties(${name} PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77 FIXTURES_REQUIRED "seed1;tiny"
     ENVIRONMENT "EXOT_BIN=$<TARGET_FILE:exot>")
 endforeach()
+set_tests_properties(fixture_variants PROPERTIES FIXTURES_REQUIRED "seed1;tiny;variants")
 
 # test_resize compares the OpenCV-free resize and crop with OpenCV itself (Debian:
 # libopencv-core-dev, libopencv-imgproc-dev; tools/setup_debian.sh installs them).

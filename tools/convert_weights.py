@@ -11,6 +11,15 @@ values. Every tensor is checked against the architecture that config implies; a 
 tensor, an unexpected one or a wrong shape is listed and nothing is written. A STARK-ST
 checkpoint (no OOD head) converts with ood_head = 0: the tracker then runs without
 exit-awareness and says so.
+
+The OOD head variant (the paper's Table II) is not in the tensors: ori, cos and euc heads share
+every name and shape, and so do the backbone, enc_feat and sim_feat inputs (upstream loads with
+strict=False, so a mismatch is silent there). Give it with --head-abs / --odin-type or read it
+from the upstream experiment file with --config EXPERIMENT.yaml (MODEL.HEAD_ABS,
+MODEL.ODIN_TYPE); the default is backbone / ori. What the tensors do tell is checked: obj_cls.*
+is the cls head, and an odin_cls head without reduceNet whose first layer reads hidden_dim values
+is an hs head (upstream's ODIN_large_MLP layout); an hs head that still has reduceNet (upstream's
+ODIN_MLP for hs, which cannot run) is refused, as are heads that cannot run on hs (cos, euc, cls).
 """
 import argparse
 import os
@@ -49,6 +58,92 @@ def load_state_dict(path):
     return out
 
 
+def read_yaml_model_keys(path):
+    """MODEL.HEAD_ABS and MODEL.ODIN_TYPE of an upstream experiment yaml (absent keys: None).
+
+    A minimal reader of block-style YAML (upstream's experiment files): keys directly under the
+    top-level MODEL mapping, plain or quoted scalars, '#' comments."""
+    if not os.path.isfile(path):
+        fail("%s: no such file" % path)
+    found = {}
+    in_model = False
+    model_indent = None
+    with open(path, encoding="utf-8") as f:
+        for raw in f:
+            line = raw.split("#", 1)[0].rstrip()
+            if not line.strip():
+                continue
+            indent = len(line) - len(line.lstrip(" "))
+            text = line.strip()
+            if indent == 0:
+                in_model = text.startswith("MODEL:")
+                model_indent = None
+                continue
+            if not in_model or ":" not in text:
+                continue
+            if model_indent is None:
+                model_indent = indent
+            if indent != model_indent:
+                continue
+            key, value = text.split(":", 1)
+            value = value.strip().strip("'\"")
+            if key.strip() in ("HEAD_ABS", "ODIN_TYPE") and value:
+                found[key.strip()] = value
+    return found.get("HEAD_ABS"), found.get("ODIN_TYPE")
+
+
+def resolve_variant(sd, args, hidden_dim, log):
+    """(head input, head type) from the flags, the yaml and what the tensors show; fails with the
+    reason for a combination that cannot run."""
+    head_abs, odin_type = args.head_abs, args.odin_type
+    if args.config:
+        y_abs, y_type = read_yaml_model_keys(args.config)
+        for name, value, allowed in (("MODEL.HEAD_ABS", y_abs, exot_arch.OOD_HEAD_INPUTS),
+                                     ("MODEL.ODIN_TYPE", y_type, exot_arch.OOD_HEAD_TYPES)):
+            if value is not None and value not in allowed:
+                fail("%s: %s is '%s'; this engine knows %s" % (args.config, name, value, ", ".join(allowed)))
+        if head_abs is not None and y_abs is not None and head_abs != y_abs:
+            fail("--head-abs %s contradicts %s (MODEL.HEAD_ABS: %s)" % (head_abs, args.config, y_abs))
+        if odin_type is not None and y_type is not None and odin_type != y_type:
+            fail("--odin-type %s contradicts %s (MODEL.ODIN_TYPE: %s)" % (odin_type, args.config, y_type))
+        head_abs = head_abs or y_abs
+        odin_type = odin_type or y_type
+    has_cls = any(k.startswith("obj_cls.") for k in sd)
+    has_odin = any(k.startswith("odin_cls.") for k in sd)
+    if has_cls and has_odin:
+        fail("the checkpoint holds both obj_cls.* (a cls head) and odin_cls.* (an ODIN head)")
+    if has_cls:
+        if odin_type not in (None, "cls"):
+            fail("the checkpoint's OOD head is obj_cls.* (upstream's CLS_MLP, ODIN_TYPE cls), not an ODIN head "
+                 "of type %s" % odin_type)
+        odin_type = "cls"
+    elif odin_type == "cls":
+        fail("--odin-type cls needs the obj_cls.* tensors of upstream's CLS_MLP; the checkpoint has none")
+    if has_odin:
+        reduce = "odin_cls.reduceNet.1.weight" in sd
+        fc0 = sd.get("odin_cls.layers.0.weight")
+        hs_layout = not reduce and fc0 is not None and int(fc0.shape[1]) == hidden_dim
+        if hs_layout and head_abs not in (None, "hs"):
+            fail("the checkpoint's OOD head has no reduceNet and its first layer reads %d values: it is an hs head "
+                 "(ODIN_large_MLP layout), it cannot read %s" % (hidden_dim, head_abs))
+        if hs_layout and head_abs is None:
+            head_abs = "hs"
+            log("note: OOD head without reduceNet detected: head input hs (upstream's ODIN_large_MLP layout)")
+        if head_abs == "hs" and reduce:
+            fail("head input hs, but the checkpoint's OOD head has odin_cls.reduceNet.*: that is upstream's ODIN_MLP "
+                 "built for hs, whose reduce convolutions need a 20x20 map and whose first layer takes 512 values, "
+                 "so it cannot run on the 256-value decoder output (upstream fails on frame 1 too). Only an hs head "
+                 "without reduceNet (ODIN_large_MLP, first layer 256x256) runs")
+    head_abs = head_abs or exot_arch.DEFAULT_CONFIG["ood_head_input"]
+    odin_type = odin_type or exot_arch.DEFAULT_CONFIG["ood_head_type"]
+    why = exot_arch.ood_variant_problem(head_abs, odin_type)
+    if why:
+        fail("head input %s with head type %s cannot run: %s" % (head_abs, odin_type, why))
+    if odin_type == "cls" and args.odin_version == "g":
+        fail("--odin-version g needs a g, which the cls head does not have (its score is the maximum logit)")
+    return head_abs, odin_type
+
+
 def count_indices(sd, prefix):
     """Number of consecutive integer children prefix.0, prefix.1, ..."""
     n = 0
@@ -82,15 +177,21 @@ def infer_config(sd, args):
     cfg["corner_channels"] = [int(sd["box_head.conv%d_tl.0.weight" % i].shape[0])
                               for i in range(1, 5) if "box_head.conv%d_tl.0.weight" % i in sd]
     cfg["cls_head_layers"] = count_indices(sd, "cls_head.layers")
-    cfg["ood_head"] = 1 if any(k.startswith("odin_cls.") for k in sd) else 0
+    cfg["ood_head"] = 1 if any(k.startswith("odin_cls.") or k.startswith("obj_cls.") for k in sd) else 0
     if cfg["ood_head"]:
-        if "odin_cls.h.weight" in sd:
-            cfg["ood_classes"] = int(sd["odin_cls.h.weight"].shape[0])
-        if "odin_cls.reduceNet.1.weight" in sd:
-            cfg["ood_reduce_dim"] = int(sd["odin_cls.reduceNet.1.weight"].shape[0])
-        if "odin_cls.layers.0.weight" in sd and "odin_cls.layers.1.weight" in sd:
-            cfg["ood_mlp_dims"] = [int(sd["odin_cls.layers.0.weight"].shape[0]),
-                                   int(sd["odin_cls.layers.1.weight"].shape[0])]
+        cfg["ood_head_input"], cfg["ood_head_type"] = resolve_variant(sd, args, cfg["hidden_dim"], args.log)
+        p = exot_arch.ood_prefix(cfg)
+        classes = p + ("layers.2.weight" if cfg["ood_head_type"] == "cls" else "h.weight")
+        if classes in sd:
+            cfg["ood_classes"] = int(sd[classes].shape[0])
+        if p + "reduceNet.1.weight" in sd:
+            cfg["ood_reduce_dim"] = int(sd[p + "reduceNet.1.weight"].shape[0])
+        if p + "layers.0.weight" in sd and p + "layers.1.weight" in sd:
+            cfg["ood_mlp_dims"] = [int(sd[p + "layers.0.weight"].shape[0]), int(sd[p + "layers.1.weight"].shape[0])]
+    else:
+        for flag in ("head_abs", "odin_type"):
+            if getattr(args, flag):
+                fail("--%s given, but the checkpoint has no OOD head" % flag.replace("_", "-"))
     # Not in the tensors: from the options.
     for key in ("num_heads", "template_size", "template_factor", "search_size", "search_factor",
                 "update_interval", "update_threshold", "odin_epsilon", "odin_version",
@@ -153,9 +254,17 @@ def main():
     ap.add_argument("--exit-window", dest="exit_window", type=int, default=d["exit_window"])
     ap.add_argument("--exit-hold", dest="exit_hold", type=int, choices=[0, 1], default=0,
                     help="1: the tracker holds its search state on frames scored below the exit threshold")
+    ap.add_argument("--head-abs", dest="head_abs", choices=exot_arch.OOD_HEAD_INPUTS, default=None,
+                    help="what the OOD head reads (upstream MODEL.HEAD_ABS; default backbone, or hs when the "
+                         "checkpoint's head has no reduceNet)")
+    ap.add_argument("--odin-type", dest="odin_type", choices=exot_arch.OOD_HEAD_TYPES, default=None,
+                    help="the OOD head (upstream MODEL.ODIN_TYPE; default ori, cls when the checkpoint has obj_cls.*)")
+    ap.add_argument("--config", dest="config", default=None, metavar="EXPERIMENT.yaml",
+                    help="upstream experiment file: MODEL.HEAD_ABS and MODEL.ODIN_TYPE are read from it")
     ap.add_argument("--quiet", action="store_true", help="print only errors")
     args = ap.parse_args()
     log = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr))
+    args.log = log
 
     t0 = time.time()
     log("reading %s" % args.checkpoint)
@@ -167,6 +276,8 @@ def main():
         more = "" if len(problems) <= 40 else "\n  ... and %d more" % (len(problems) - 40)
         fail("%s does not match the EXOT-ST architecture (%d problems):\n  %s%s"
              % (args.checkpoint, len(problems), "\n  ".join(shown), more))
+    if cfg["ood_head"]:
+        log("OOD head: input %s, type %s" % (cfg["ood_head_input"], cfg["ood_head_type"]))
     if not cfg["ood_head"]:
         log("note: no OOD head (a STARK-ST checkpoint): the tracker will run without exit-awareness")
 

@@ -23,6 +23,8 @@ DEFAULT_CONFIG = {
     "ood_classes": 53,
     "ood_reduce_dim": 512,
     "ood_mlp_dims": [256, 256],
+    "ood_head_input": "backbone",
+    "ood_head_type": "ori",
     "template_size": 128,
     "template_factor": 2.0,
     "search_size": 320,
@@ -121,17 +123,42 @@ def corner_params(cfg):
     return rows
 
 
+# Head inputs (upstream MODEL.HEAD_ABS) and head types (MODEL.ODIN_TYPE).
+OOD_HEAD_INPUTS = ("backbone", "enc_feat", "sim_feat", "hs")
+OOD_HEAD_TYPES = ("ori", "cos", "euc", "cls")
+
+
+def ood_variant_problem(head_input, head_type):
+    """None when the head can run on the input, else why not (as tracker/model/model_config.cpp)."""
+    if head_input == "hs" and head_type != "ori":
+        return ("the %s head starts with reduce convolutions over the 20x20 search map, which the decoder "
+                "output vector (hs, 256 values) cannot feed; upstream fails on it too" % head_type)
+    return None
+
+
+def ood_prefix(cfg):
+    """The cls head is upstream's CLS_MLP under obj_cls.; every other head is odin_cls."""
+    return "obj_cls." if cfg.get("ood_head_type", "ori") == "cls" else "odin_cls."
+
+
 def ood_params(cfg):
     r, c_in = cfg["ood_reduce_dim"], cfg["hidden_dim"]
     m1, m2 = cfg["ood_mlp_dims"]
-    rows = [("odin_cls.reduceNet.1.weight", (r, c_in, 3, 3), F32)]
-    rows += _bn("odin_cls.reduceNet.2", r, True)
-    rows += [("odin_cls.reduceNet.4.weight", (r, r, 3, 3), F32)]
-    rows += _bn("odin_cls.reduceNet.5", r, True)
-    rows += _linear("odin_cls.layers.0", m1, r) + _linear("odin_cls.layers.1", m2, m1)
-    rows += _linear("odin_cls.h", cfg["ood_classes"], m2)
-    rows += _linear("odin_cls.g.0", 1, m2)
-    rows += _bn("odin_cls.g.1", 1, True)
+    p = ood_prefix(cfg)
+    reduce = cfg.get("ood_head_input", "backbone") != "hs"   # hs: ODIN_large_MLP, no reduceNet
+    rows = []
+    if reduce:
+        rows += [(p + "reduceNet.1.weight", (r, c_in, 3, 3), F32)]
+        rows += _bn(p + "reduceNet.2", r, True)
+        rows += [(p + "reduceNet.4.weight", (r, r, 3, 3), F32)]
+        rows += _bn(p + "reduceNet.5", r, True)
+    rows += _linear(p + "layers.0", m1, r if reduce else c_in) + _linear(p + "layers.1", m2, m1)
+    if cfg.get("ood_head_type", "ori") == "cls":
+        rows += _linear(p + "layers.2", cfg["ood_classes"], m2)
+    else:
+        rows += _linear(p + "h", cfg["ood_classes"], m2)   # cos / euc keep h.bias, unused
+        rows += _linear(p + "g.0", 1, m2)
+        rows += _bn(p + "g.1", 1, True)
     return rows
 
 

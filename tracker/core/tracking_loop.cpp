@@ -39,7 +39,7 @@ bool all_finite(const float* v, int n) {
 // the first element, so the vectors are checked whole).
 bool ood_finite(const OodHead& head) {
     const int n = head.weights().classes;
-    return std::isfinite(head.g()) && all_finite(head.h(), n) && all_finite(head.f(), n);
+    return (!head.weights().has_g() || std::isfinite(head.g())) && all_finite(head.h(), n) && all_finite(head.f(), n);
 }
 
 }  // namespace
@@ -56,7 +56,7 @@ TrackingLoop::TrackingLoop(std::shared_ptr<const ExotWeights> weights, const Tra
         const OodHeadWeights& w = ood->weights();
         odin_grad_ = std::make_unique<OodGradient>(w, net_.gemm_kernels());
         perturbed_head_ = std::make_unique<OodHead>(w, net_.gemm_kernels());
-        const size_t n = size_t(w.in_size) * w.in_size * w.in_channels;
+        const size_t n = size_t(w.input_count());
         odin_gradient_.assign(n, 0.f);
         odin_sign_.assign(n, 0.f);
         odin_x_hat_.assign(n, 0.f);
@@ -67,7 +67,9 @@ void TrackingLoop::run_odin_step(OodHead& head) {
     const ExotConfig& c = net_.config();
     const OodHeadWeights& w = head.weights();
     odin_grad_->input_gradient(head, c.odin_version, odin_gradient_.data());
-    odin_perturb(head.input(), odin_gradient_.data(), w.in_size * w.in_size, w.in_channels, c.norm_std.data(),
+    // The /std of channels 0..2 applies to dim 1 of the tensor the head receives: feature channels
+    // of a token map, elements 0..2 of the hs vector (one "pixel" of in_channels values).
+    odin_perturb(head.input(), odin_gradient_.data(), w.input_pixels(), w.in_channels, c.norm_std.data(),
                  static_cast<float>(epsilon_), odin_x_hat_.data(), odin_sign_.data());
     perturbed_head_->forward(odin_x_hat_.data());
     odin_ran_ = true;
@@ -155,7 +157,7 @@ FrameResult TrackingLoop::step(const Image& frame, const Box& state, int rule) {
     if (OodHead* ood = net_.ood_head()) {
         r.f_max = odin_score(*ood, OdinVersion::Ori, &r.f_argmax);
         r.h_max = odin_score(*ood, OdinVersion::H, nullptr);
-        r.g = ood->g();
+        r.g = ood->weights().has_g() ? ood->g() : NAN;   // the cls head has no g
         r.score = odin_score(*ood, c.odin_version, nullptr);
         r.score_perturbed = r.score;
         r.f_pert_argmax = r.f_argmax;

@@ -80,31 +80,53 @@ std::vector<DumpTensor> collect_dump(ExotNetwork& net, const OdinStepView* odin)
     out.push_back(flat("cls_logit", {1, 1, 1}, &logit, 1));
     if (OodHead* ood = net.ood_head()) {
         const OodHeadWeights& w = ood->weights();
-        DumpTensor bf = nchw("odin_batch_feat", ood->input(), sf, sf, d);
-        bf.shape = {1, d, sf * sf};
-        out.push_back(bf);
-        const int64_t r = w.in_size / 2 + w.in_size % 2;
-        out.push_back(nchw("odin_reduce", ood->reduce_out(), r, r, w.reduce));
-        out.push_back(flat("odin_pooled", {1, w.reduce}, ood->pooled(), w.reduce));
+        const bool cls = !w.has_g();
+        // The head input and its gradient in upstream's layout: (1, C, tokens) or, for hs, (1, C).
+        auto head_layout = [&](const std::string& name, const float* p) {
+            if (!w.has_reduce) return flat(name, {1, d}, p, d);
+            DumpTensor t = nchw(name, p, sf, sf, d);
+            t.shape = {1, d, sf * sf};
+            return t;
+        };
+        out.push_back(head_layout("odin_batch_feat", ood->input()));
+        if (c.ood_input == OodHeadInput::SimFeat) {
+            out.push_back(flat("sim_att", {1, st, 1}, need(net, "corner_similarity").data(), st));
+            out.push_back(flat("sim_l1norm", {1, 1, d}, net.sim_l1norm(), d));
+        }
+        if (w.has_reduce) {
+            const int64_t r = w.in_size / 2 + w.in_size % 2;
+            out.push_back(nchw("odin_reduce", ood->reduce_out(), r, r, w.reduce));
+            out.push_back(flat("odin_pooled", {1, w.reduce}, ood->pooled(), w.reduce));
+        }
+        out.push_back(flat("odin_fc0", {1, w.mlp1}, ood->fc1_out(), w.mlp1));
         out.push_back(flat("odin_fc1", {1, w.mlp2}, ood->fc2_out(), w.mlp2));
-        out.push_back(flat("odin_h", {1, w.classes}, ood->h(), w.classes));
-        const float g = ood->g(), gl = ood->g_logit();
-        out.push_back(flat("odin_g", {1, 1}, &g, 1));
-        out.push_back(flat("odin_g_logit", {1, 1}, &gl, 1));
-        out.push_back(flat("odin_f", {1, w.classes}, ood->f(), w.classes));
+        out.push_back(flat("odin_feat", {1, w.mlp2}, ood->feat(), w.mlp2));
+        if (w.type == OodHeadType::Cos) {
+            out.push_back(flat("odin_feat_norm", {1, w.mlp2}, ood->feat_norm(), w.mlp2));
+            out.push_back(flat("odin_w_norm", {w.classes, w.mlp2}, w.h_weight_norm.data(), int64_t(w.classes) * w.mlp2));
+        }
+        if (cls) {
+            out.push_back(flat("cls_logits", {1, w.classes}, ood->f(), w.classes));
+        } else {
+            out.push_back(flat("odin_h", {1, w.classes}, ood->h(), w.classes));
+            const float g = ood->g(), gl = ood->g_logit();
+            out.push_back(flat("odin_g", {1, 1}, &g, 1));
+            out.push_back(flat("odin_g_logit", {1, 1}, &gl, 1));
+            out.push_back(flat("odin_f", {1, w.classes}, ood->f(), w.classes));
+        }
         if (odin && odin->grad) {
-            for (const auto& [name, p] : {std::pair<const char*, const float*>{"odin_grad_batch_feat", odin->grad},
-                                          {"odin_grad_sign_std", odin->sign},
-                                          {"odin_batch_feat_perturbed", odin->x_hat}}) {
-                DumpTensor t = nchw(name, p, sf, sf, d);
-                t.shape = {1, d, sf * sf};
-                out.push_back(std::move(t));
-            }
+            out.push_back(head_layout("odin_grad_batch_feat", odin->grad));
+            out.push_back(head_layout("odin_grad_sign_std", odin->sign));
+            out.push_back(head_layout("odin_batch_feat_perturbed", odin->x_hat));
             const OodHead& q = *odin->perturbed;
-            const float gq = q.g();
-            out.push_back(flat("odin_h_perturbed", {1, w.classes}, q.h(), w.classes));
-            out.push_back(flat("odin_g_perturbed", {1, 1}, &gq, 1));
-            out.push_back(flat("odin_f_perturbed", {1, w.classes}, q.f(), w.classes));
+            if (cls) {
+                out.push_back(flat("cls_logits_perturbed", {1, w.classes}, q.f(), w.classes));
+            } else {
+                const float gq = q.g();
+                out.push_back(flat("odin_h_perturbed", {1, w.classes}, q.h(), w.classes));
+                out.push_back(flat("odin_g_perturbed", {1, 1}, &gq, 1));
+                out.push_back(flat("odin_f_perturbed", {1, w.classes}, q.f(), w.classes));
+            }
         }
     }
     return out;

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstring>
 
+#include "tracker/model/ood_head_input.h"
 #include "tracker/model/param_spec.h"
 #include "weights_format/weights_file.h"
 
@@ -69,6 +70,15 @@ ExotNetwork::ExotNetwork(std::shared_ptr<const ExotWeights> weights, bool keep, 
         add_corner_head(g, w_->corner, c, memory, L_, hs, box, kernels);
         const ValueId logit = g.external("cls_logit", Shape{1}, logit_.data());
         add_confidence_head(g, w_->confidence, hs, logit, kernels);
+        memory_ = memory;
+        hs_ = hs;
+        opt_feat_ = g.find("corner_opt_feat");
+        if (c.ood_head) switch (c.ood_input) {
+            case OodHeadInput::EncFeat: g.keep(memory); break;
+            case OodHeadInput::SimFeat: g.keep(opt_feat_); g.keep(g.find("corner_similarity")); break;
+            case OodHeadInput::Hs: g.keep(hs); break;
+            case OodHeadInput::Backbone: break;
+        }
         if (keep) {
             for (const char* n : {"corner_opt_feat", "corner_score_tl", "corner_score_br", "corner_prob_tl",
                                   "corner_prob_br", "corner.tl.xy", "corner.br.xy"})
@@ -78,7 +88,29 @@ ExotNetwork::ExotNetwork(std::shared_ptr<const ExotWeights> weights, bool keep, 
         }
         g.plan();
     }
-    if (c.ood_head) ood_ = std::make_unique<OodHead>(w_->ood, kernels);
+    if (c.ood_head) {
+        ood_ = std::make_unique<OodHead>(w_->ood, kernels);
+        if (c.ood_input == OodHeadInput::SimFeat) {
+            ood_in_.assign(size_t(st_) * d, 0.f);
+            sim_l1norm_.assign(size_t(d), 0.f);
+        }
+    }
+}
+
+const float* ExotNetwork::ood_input() {
+    const ExotConfig& c = w_->cfg;
+    const int d = c.hidden_dim;
+    switch (c.ood_input) {
+        case OodHeadInput::EncFeat:   // the encoder's search tokens: the last st_ rows of memory
+            return search_graph_.data(memory_) + size_t(2 * tt_) * d;
+        case OodHeadInput::SimFeat:
+            sim_feat_normalize(search_graph_.data(opt_feat_), st_, d, ood_in_.data(), sim_l1norm_.data());
+            return ood_in_.data();
+        case OodHeadInput::Hs:
+            return search_graph_.data(hs_);
+        case OodHeadInput::Backbone: break;
+    }
+    return search_feat();
 }
 
 void ExotNetwork::run_template(int slot) {
@@ -92,7 +124,7 @@ void ExotNetwork::run_search() {
     const auto t0 = clock::now();
     search_graph_.run();
     const auto t1 = clock::now();
-    if (ood_) ood_->forward(search_feat());
+    if (ood_) ood_->forward(ood_input());
     search_ms_ = std::chrono::duration<double, std::milli>(clock::now() - t0).count();
     ood_ms_ = std::chrono::duration<double, std::milli>(clock::now() - t1).count();
 }

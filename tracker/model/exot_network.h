@@ -61,7 +61,8 @@ public:
 
     // Template crop -> tokens of template slot 0 or 1 in the sequence.
     void run_template(int slot);
-    // Search crop -> box, confidence, and (with an OOD head) h, g, f of the search tokens.
+    // Search crop -> box, confidence, and (with an OOD head) h, g, f of the head input the config
+    // names (ood_head_input.h).
     void run_search();
 
     // Wall time of the last run_search(): the search graph, and the OOD head's forward in it.
@@ -72,6 +73,8 @@ public:
     float conf_logit() const { return logit_[0]; }
     const float* sequence_feat() const { return seq_.data(); }                 // [L, d]
     const float* search_feat() const { return seq_.data() + size_t(2 * tt_) * config().hidden_dim; }
+    // sim_feat only: per-channel L1 sums of the last run_search() ([hidden]), else null.
+    const float* sim_l1norm() const { return sim_l1norm_.empty() ? nullptr : sim_l1norm_.data(); }
     OodHead* ood_head() { return ood_.get(); }
     const OodHead* ood_head() const { return ood_.get(); }
     const GemmKernelSet& gemm_kernels() const { return *kernels_; }
@@ -90,7 +93,12 @@ private:
     std::vector<uint8_t> mask_;
     Graph template_graph_{"template"}, search_graph_{"search"};
     std::unique_ptr<OodHead> ood_;
+    ValueId memory_ = -1, hs_ = -1, opt_feat_ = -1;   // what the OOD head input is taken from
+    std::vector<float> ood_in_, sim_l1norm_;          // sim_feat's normalised input and its sums
     double search_ms_ = 0, ood_ms_ = 0;
+
+    // The OOD head's input of the last search run (a pointer into the graph or ood_in_).
+    const float* ood_input();
 };
 
 }  // namespace exot

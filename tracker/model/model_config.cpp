@@ -66,6 +66,63 @@ bool parse_odin_version(const std::string& s, OdinVersion* out) {
     return true;
 }
 
+const char* ood_head_input_name(OodHeadInput v) {
+    switch (v) {
+        case OodHeadInput::EncFeat: return "enc_feat";
+        case OodHeadInput::SimFeat: return "sim_feat";
+        case OodHeadInput::Hs: return "hs";
+        default: return "backbone";
+    }
+}
+
+const char* ood_head_type_name(OodHeadType v) {
+    switch (v) {
+        case OodHeadType::Cos: return "cos";
+        case OodHeadType::Euc: return "euc";
+        case OodHeadType::Cls: return "cls";
+        default: return "ori";
+    }
+}
+
+bool parse_ood_head_input(const std::string& s, OodHeadInput* out) {
+    for (OodHeadInput v : {OodHeadInput::Backbone, OodHeadInput::EncFeat, OodHeadInput::SimFeat, OodHeadInput::Hs})
+        if (s == ood_head_input_name(v)) {
+            *out = v;
+            return true;
+        }
+    return false;
+}
+
+bool parse_ood_head_type(const std::string& s, OodHeadType* out) {
+    for (OodHeadType v : {OodHeadType::Ori, OodHeadType::Cos, OodHeadType::Euc, OodHeadType::Cls})
+        if (s == ood_head_type_name(v)) {
+            *out = v;
+            return true;
+        }
+    return false;
+}
+
+std::string ood_variant_problem(OodHeadInput in, OodHeadType type) {
+    // Upstream's cos, euc and cls heads all start with the reduce convolutions over a 20x20 map,
+    // which the 256-vector hs cannot feed (only the ori head has a variant without them).
+    if (in == OodHeadInput::Hs && type != OodHeadType::Ori)
+        return std::string("the ") + ood_head_type_name(type) +
+               " head starts with reduce convolutions over the 20x20 search map, which the decoder output "
+               "vector (hs, 256 values) cannot feed; upstream fails on it too";
+    return "";
+}
+
+const char* ood_variant_paper_name(OodHeadInput in, OodHeadType type) {
+    if (type != OodHeadType::Ori) return "";
+    switch (in) {
+        case OodHeadInput::Backbone: return "EXOT";
+        case OodHeadInput::EncFeat: return "EXOT-e";
+        case OodHeadInput::SimFeat: return "EXOT-s";
+        case OodHeadInput::Hs: return "EXOT-tq";
+    }
+    return "";
+}
+
 int ExotConfig::backbone_channels() const {
     return backbone_width * (1 << (static_cast<int>(backbone_layers.size()) - 1)) * 4;
 }
@@ -104,6 +161,14 @@ ExotConfig parse_exot_config(const WeightsConfig& cfg) {
         c.ood_classes = positive_int(cfg, "ood_classes", 100000);
         c.ood_reduce_dim = positive_int(cfg, "ood_reduce_dim", 8192);
         c.ood_mlp_dims = int_array<2>(cfg, "ood_mlp_dims");
+        // Files written before the variants existed hold the default, backbone / ori.
+        if (cfg.has("ood_head_input") && !parse_ood_head_input(cfg.str("ood_head_input"), &c.ood_input))
+            bad(cfg, "ood_head_input", "must be backbone, enc_feat, sim_feat or hs");
+        if (cfg.has("ood_head_type") && !parse_ood_head_type(cfg.str("ood_head_type"), &c.ood_type))
+            bad(cfg, "ood_head_type", "must be ori, cos, euc or cls");
+        const std::string why = ood_variant_problem(c.ood_input, c.ood_type);
+        if (!why.empty()) bad(cfg, "ood_head_type", "'" + std::string(ood_head_type_name(c.ood_type)) +
+                                                        "' cannot run on ood_head_input 'hs': " + why);
     }
     c.feature_stride = positive_int(cfg, "feature_stride", 64);
     if (c.feature_stride != 16) bad(cfg, "feature_stride", "must be 16 (ResNet to layer3)");
@@ -123,6 +188,8 @@ ExotConfig parse_exot_config(const WeightsConfig& cfg) {
     if (c.odin_epsilon < 0) bad(cfg, "odin_epsilon", "must be >= 0");
     if (!parse_odin_version(cfg.str("odin_version"), &c.odin_version))
         bad(cfg, "odin_version", "must be ori, h or g");
+    if (c.ood_head && c.ood_type == OodHeadType::Cls && c.odin_version == OdinVersion::G)
+        bad(cfg, "odin_version", "is 'g', but the cls head has no g (its score is the maximum logit: use ori)");
     c.exit_threshold = cfg.f64("exit_threshold");
     c.exit_window = positive_int(cfg, "exit_window", 1 << 20);
     if (cfg.has("exit_hold")) {
@@ -142,8 +209,19 @@ std::string describe_config(const ExotConfig& c) {
       << c.enc_layers << " encoder + " << c.dec_layers << " decoder layers, " << c.num_queries << " query\n"
       << "  heads            corner " << join(c.corner_channels) << ", confidence MLP " << c.cls_head_layers
       << " layers, OOD head " << (c.ood_head ? "yes" : "no (no exit-awareness)");
-    if (c.ood_head)
-        o << " (" << c.ood_classes << " classes, reduce " << c.ood_reduce_dim << ", mlp " << join(c.ood_mlp_dims) << ")";
+    if (c.ood_head) {
+        o << " (" << c.ood_classes << " classes, ";
+        if (c.ood_has_reduce()) o << "reduce " << c.ood_reduce_dim << ", ";
+        o << "mlp " << join(c.ood_mlp_dims) << ")\n"
+          << "  OOD variant      head input " << ood_head_input_name(c.ood_input) << ", head "
+          << ood_head_type_name(c.ood_type);
+        const std::string paper = ood_variant_paper_name(c.ood_input, c.ood_type);
+        if (!paper.empty()) o << " (paper: " << paper << ")";
+        if (c.ood_input == OodHeadInput::Hs)
+            o << "; no reduce convolutions (upstream's ODIN_large_MLP: our reading of EXOT-tq)";
+        if (c.ood_type == OodHeadType::Cls)
+            o << "; perturbed re-run in the gradient's layout (our reading: upstream's cls re-run fails)";
+    }
     o << "\n"
       << "  template         " << c.template_size << " px, factor " << c.template_factor << " (" << c.template_feat()
       << "x" << c.template_feat() << " tokens)\n"

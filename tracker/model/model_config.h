@@ -14,6 +14,22 @@ enum class OdinVersion { Ori, H, G };  // score = max f, max h, or g
 const char* odin_version_name(OdinVersion v);
 bool parse_odin_version(const std::string& s, OdinVersion* out);
 
+// What the OOD head reads (upstream MODEL.HEAD_ABS): the search bottleneck features, the
+// encoder's search tokens, the corner head's similarity features L1-normalised per channel over
+// the search tokens, or the decoder output vector.
+enum class OodHeadInput { Backbone, EncFeat, SimFeat, Hs };
+// Which head (upstream MODEL.ODIN_TYPE): Generalized-ODIN with a linear, cosine or euclidean h,
+// or a plain classifier whose maximum logit is the score.
+enum class OodHeadType { Ori, Cos, Euc, Cls };
+const char* ood_head_input_name(OodHeadInput v);
+const char* ood_head_type_name(OodHeadType v);
+bool parse_ood_head_input(const std::string& s, OodHeadInput* out);
+bool parse_ood_head_type(const std::string& s, OodHeadType* out);
+// Empty when upstream can build the combination, otherwise why not.
+std::string ood_variant_problem(OodHeadInput in, OodHeadType type);
+// The paper's name of a variant (Table II), or "" when it has none.
+const char* ood_variant_paper_name(OodHeadInput in, OodHeadType type);
+
 struct ExotConfig {
     std::string model = "exot-st";
     std::string backbone = "resnet50";
@@ -31,6 +47,10 @@ struct ExotConfig {
     int ood_classes = 53;
     int ood_reduce_dim = 512;
     std::array<int, 2> ood_mlp_dims{256, 256};
+    OodHeadInput ood_input = OodHeadInput::Backbone;   // config key ood_head_input (absent: backbone)
+    OodHeadType ood_type = OodHeadType::Ori;           // config key ood_head_type (absent: ori)
+    // The head has the reduce convolutions (every input but hs, which is one vector).
+    bool ood_has_reduce() const { return ood_input != OodHeadInput::Hs; }
     int template_size = 128;
     double template_factor = 2.0;
     int search_size = 320;

@@ -10,6 +10,11 @@
 // the ReLU's input is > 0), the two linear layers (W^T), the global average pool, conv2 + BN and
 // conv1 + BN (transposed convolutions with the BN scales folded into the weights).
 //
+// The heads differ only in dS/du: ori and cls (no g; S = max logit) through W_h, cos through the
+// feature normalisation n(u) = u / (||u|| + 1e-4) (the class directions n(W_h[i]) are constants),
+// euc through -mean_j (u_j - W_ij)^2. Without the reduce convolutions (hs) the first linear
+// layer's transpose gives the gradient of the input vector itself.
+//
 // The average pool hands every pixel of the reduce map the same gradient, so conv2's transposed
 // convolution collapses to one vector-matrix product (the gradient of each im2col row) whose
 // taps are then summed per pixel: conv2 costs nothing next to conv1's transposed convolution.
@@ -31,8 +36,9 @@ public:
     // k: the GEMM-based kernels of its products (graph_ops.h).
     explicit OodGradient(const OodHeadWeights& w, const GemmKernelSet& k = our_gemm_kernels());
 
-    // After head.forward(x) on a head with the same weights: grad = d(-S)/dx, channel-last
-    // [in_size, in_size, in_channels] (the gradient of upstream's loss -S). Allocates nothing.
+    // After head.forward(x) on a head with the same weights: grad = d(-S)/dx in the input's layout,
+    // channel-last [in_size, in_size, in_channels] or [in_channels] for hs (the gradient of
+    // upstream's loss -S). Allocates nothing.
     void input_gradient(OodHead& head, OdinVersion v, float* grad);
 
 private:
@@ -41,7 +47,7 @@ private:
     int rh_ = 0, rw_ = 0;              // extent of the reduce map (conv1's output)
     PackedMatrix fc2_t_, fc1_t_;       // B = W [out, in]: d_in = d_out * W
     Conv2dInputGrad conv2_t_, conv1_t_;
-    std::vector<float> du_, dr_, dpooled_, taps_, da1_, scratch_;
+    std::vector<float> du_, da_, dr_, dpooled_, taps_, da1_, scratch_;
 };
 
 // The upstream perturbation step over [pixels, channels] (channel-last):

@@ -108,20 +108,35 @@ std::vector<ParamSpec> expected_params(const ExotConfig& c) {
     }
     if (c.ood_head) {
         const int64_t rd = c.ood_reduce_dim, m1 = c.ood_mlp_dims[0], m2 = c.ood_mlp_dims[1];
-        add(r, "odin_cls.reduceNet.1.weight", {rd, d, 3, 3});
-        add_bn(r, "odin_cls.reduceNet.2", rd, true);
-        add(r, "odin_cls.reduceNet.4.weight", {rd, rd, 3, 3});
-        add_bn(r, "odin_cls.reduceNet.5", rd, true);
-        add_linear(r, "odin_cls.layers.0", m1, rd);
-        add_linear(r, "odin_cls.layers.1", m2, m1);
-        add_linear(r, "odin_cls.h", c.ood_classes, m2);
-        add_linear(r, "odin_cls.g.0", 1, m2);
-        add_bn(r, "odin_cls.g.1", 1, true);
+        // The cls head is upstream's CLS_MLP under obj_cls.; every other head is odin_cls.
+        const std::string p = ood_param_prefix(c);
+        if (c.ood_has_reduce()) {
+            add(r, p + "reduceNet.1.weight", {rd, d, 3, 3});
+            add_bn(r, p + "reduceNet.2", rd, true);
+            add(r, p + "reduceNet.4.weight", {rd, rd, 3, 3});
+            add_bn(r, p + "reduceNet.5", rd, true);
+        }
+        add_linear(r, p + "layers.0", m1, c.ood_has_reduce() ? rd : d);
+        add_linear(r, p + "layers.1", m2, m1);
+        if (c.ood_type == OodHeadType::Cls) {
+            add_linear(r, p + "layers.2", c.ood_classes, m2);
+        } else {
+            add_linear(r, p + "h", c.ood_classes, m2);   // cos / euc keep h.bias unused
+            add_linear(r, p + "g.0", 1, m2);
+            add_bn(r, p + "g.1", 1, true);
+        }
     }
     return r;
 }
 
+std::string ood_param_prefix(const ExotConfig& c) { return c.ood_type == OodHeadType::Cls ? "obj_cls." : "odin_cls."; }
+
 void check_params(const WeightsFile& f, const ExotConfig& c) {
+    if (c.ood_head && c.ood_input == OodHeadInput::Hs && f.find("odin_cls.reduceNet.1.weight"))
+        f.fail("the OOD head reads hs (the 256-value decoder output) but the file holds odin_cls.reduceNet.*: "
+               "upstream's ODIN_MLP for hs, whose reduce convolutions need a 20x20 map and whose first linear "
+               "layer takes 512 values, so it cannot run on hs (upstream fails on frame 1). Convert a checkpoint "
+               "without odin_cls.reduceNet (the ODIN_large_MLP layout) instead");
     std::vector<std::string> problems;
     std::map<std::string, bool> expected;
     for (const ParamSpec& p : expected_params(c)) {

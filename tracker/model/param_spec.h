@@ -19,9 +19,12 @@ struct ParamSpec {
 };
 
 std::vector<ParamSpec> expected_params(const ExotConfig& c);
+// "obj_cls." for the cls head (upstream's CLS_MLP), "odin_cls." for every other OOD head.
+std::string ood_param_prefix(const ExotConfig& c);
 
 // Throws WeightsError naming the file and the first mismatches: missing tensors, wrong
-// shapes or dtypes. Extra tensors are reported too (a different architecture).
+// shapes or dtypes. Extra tensors are reported too (a different architecture). An hs head
+// whose file carries the reduce convolutions is refused with the reason.
 void check_params(const WeightsFile& f, const ExotConfig& c);
 
 struct ParamCount {
