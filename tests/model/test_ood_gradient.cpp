@@ -26,14 +26,16 @@ struct SmallHead {
     std::vector<float> conv1, conv2, fc1, fc1b, fc2, fc2b, h, hb, gw;
     FoldedBatchNorm bn1, bn2;
     float g_bias = 0.1f, g_scale = 1.3f, g_shift = -0.2f;
+    OodHeadType type = OodHeadType::Ori;
+    bool has_reduce = true;   // false: the MLP-only head of hs, input [c]
 
-    explicit SmallHead(uint32_t seed) {
+    explicit SmallHead(uint32_t seed, OodHeadType t = OodHeadType::Ori, bool reduce = true) : type(t), has_reduce(reduce) {
         std::mt19937 rng(seed);
         conv1 = random_vec(size_t(r) * c * 9, rng, -0.4f, 0.4f);
         conv2 = random_vec(size_t(r) * r * 9, rng, -0.4f, 0.4f);
         bn1 = {random_vec(size_t(r), rng, 0.5f, 1.5f), random_vec(size_t(r), rng, -0.2f, 0.2f)};
         bn2 = {random_vec(size_t(r), rng, 0.5f, 1.5f), random_vec(size_t(r), rng, -0.2f, 0.2f)};
-        fc1 = random_vec(size_t(m1) * r, rng, -0.6f, 0.6f);
+        fc1 = random_vec(size_t(m1) * (has_reduce ? r : c), rng, -0.6f, 0.6f);
         fc1b = random_vec(size_t(m1), rng, -0.1f, 0.3f);
         fc2 = random_vec(size_t(m2) * m1, rng, -0.6f, 0.6f);
         fc2b = random_vec(size_t(m2), rng, -0.1f, 0.3f);
@@ -44,6 +46,8 @@ struct SmallHead {
 
     OodHeadParams params() const {
         OodHeadParams p;
+        p.type = type;
+        p.has_reduce = has_reduce;
         p.in_size = n;
         p.in_channels = c;
         p.reduce = r;
@@ -60,7 +64,7 @@ struct SmallHead {
         p.fc2_bias = fc2b.data();
         p.h_weight = h.data();
         p.h_bias = hb.data();
-        p.g_weight = gw.data();
+        p.g_weight = type == OodHeadType::Cls ? nullptr : gw.data();
         p.g_bias = g_bias;
         p.g_bn_scale = g_scale;
         p.g_bn_shift = g_shift;
@@ -89,15 +93,20 @@ struct SmallHead {
     }
 
     // The score S(x) of a version (max f, max h or g), evaluated in double from the raw parameters.
+    // Per head type: ori h = W_h u + b; cos h_k = n(u) . n(W_h[k]) with n(v) = v / (|v| + 1e-4);
+    // euc h_k = -mean_j (u_j - W_h[k][j])^2; cls: the score is max h (no g).
     double score(const std::vector<double>& x, OdinVersion v) const {
-        std::vector<double> a1, a2;
-        int h1 = 0, h2 = 0;
-        conv_bn(x, n, c, 2, conv1, bn1, a1, h1);
-        for (double& e : a1) e = std::max(e, 0.0);
-        conv_bn(a1, h1, r, 1, conv2, bn2, a2, h2);
-        std::vector<double> pooled(size_t(r), 0.0);
-        for (int p = 0; p < h2 * h2; ++p)
-            for (int o = 0; o < r; ++o) pooled[size_t(o)] += a2[size_t(p * r + o)] / (h2 * h2);
+        std::vector<double> pooled = x;   // without reduce the MLP reads the input vector
+        if (has_reduce) {
+            std::vector<double> a1, a2;
+            int h1 = 0, h2 = 0;
+            conv_bn(x, n, c, 2, conv1, bn1, a1, h1);
+            for (double& e : a1) e = std::max(e, 0.0);
+            conv_bn(a1, h1, r, 1, conv2, bn2, a2, h2);
+            pooled.assign(size_t(r), 0.0);
+            for (int p = 0; p < h2 * h2; ++p)
+                for (int o = 0; o < r; ++o) pooled[size_t(o)] += a2[size_t(p * r + o)] / (h2 * h2);
+        }
         auto linear = [](const std::vector<double>& in, const std::vector<float>& W, const float* b, int out_n) {
             std::vector<double> o(static_cast<size_t>(out_n));
             for (int i = 0; i < out_n; ++i) {
@@ -111,7 +120,26 @@ struct SmallHead {
         for (double& e : z1) e = std::max(e, 0.0);
         std::vector<double> u = linear(z1, fc2, fc2b.data(), m2);
         for (double& e : u) e = std::max(e, 0.0);
-        const std::vector<double> hh = linear(u, h, hb.data(), k);
+        std::vector<double> hh = linear(u, h, hb.data(), k);
+        if (type == OodHeadType::Cos) {
+            double nu = 0;
+            for (double e : u) nu += e * e;
+            nu = std::sqrt(nu) + 1e-4;
+            for (int i = 0; i < k; ++i) {
+                double nw = 0, dot = 0;
+                for (int j = 0; j < m2; ++j) nw += double(h[size_t(i * m2 + j)]) * h[size_t(i * m2 + j)];
+                nw = std::sqrt(nw) + 1e-4;
+                for (int j = 0; j < m2; ++j) dot += u[size_t(j)] / nu * (double(h[size_t(i * m2 + j)]) / nw);
+                hh[size_t(i)] = dot;
+            }
+        } else if (type == OodHeadType::Euc) {
+            for (int i = 0; i < k; ++i) {
+                double acc = 0;
+                for (int j = 0; j < m2; ++j) acc += std::pow(u[size_t(j)] - h[size_t(i * m2 + j)], 2);
+                hh[size_t(i)] = -acc / m2;
+            }
+        }
+        if (type == OodHeadType::Cls) return *std::max_element(hh.begin(), hh.end());
         double lin = g_bias;
         for (int j = 0; j < m2; ++j) lin += double(gw[size_t(j)]) * u[size_t(j)];
         const double g = 1.0 / (1.0 + std::exp(-(lin * g_scale + g_shift)));
@@ -187,6 +215,64 @@ TEST_CASE("OOD head input gradient equals central finite differences") {
         }
     }
     std::printf("  worst max|grad - fd| / max|fd| over versions, ISAs and threads: %.3g\n", worst);
+}
+
+TEST_CASE("cos, euc, cls and MLP-only (hs) heads: input gradient equals central finite differences") {
+    IsaGuard guard;
+    struct Kind { OodHeadType type; bool reduce; };
+    for (const Kind kind : {Kind{OodHeadType::Cos, true}, Kind{OodHeadType::Euc, true}, Kind{OodHeadType::Cls, true},
+                            Kind{OodHeadType::Ori, false}}) {
+        double worst = 0;
+        for (uint32_t seed : {3u, 11u}) {
+            const SmallHead ref(seed, kind.type, kind.reduce);
+            std::mt19937 rng(seed + 100);
+            const size_t count = kind.reduce ? size_t(ref.n) * ref.n * ref.c : size_t(ref.c);
+            const std::vector<float> xf = random_vec(count, rng, -1.f, 1.f);
+            const std::vector<double> xd(xf.begin(), xf.end());
+            for (Isa isa : cpu_isas()) {
+                set_isa_limit(isa);
+                LayerStore store;
+                const OodHeadWeights w = make_ood_head_weights(ref.params(), store);
+                REQUIRE(w.input_count() == int64_t(count));
+                OodHead head(w);
+                OodGradient grad(w);
+                head.forward(xf.data());
+                std::vector<OdinVersion> versions{OdinVersion::Ori, OdinVersion::H};
+                if (kind.type != OodHeadType::Cls) versions.push_back(OdinVersion::G);
+                for (OdinVersion v : versions) {
+                    CAPTURE(ood_head_type_name(kind.type));
+                    CAPTURE(kind.reduce);
+                    CAPTURE(seed);
+                    CAPTURE(isa_name(isa));
+                    CAPTURE(name(v));
+                    // The cls head's score is the maximum logit whatever the version.
+                    const OdinVersion sv = kind.type == OodHeadType::Cls ? OdinVersion::H : v;
+                    CHECK(odin_score(head, sv, nullptr) == doctest::Approx(ref.score(xd, v)).epsilon(1e-5));
+                    std::vector<float> gr(count, NAN);
+                    grad.input_gradient(head, v, gr.data());
+                    const double step = 1e-6;
+                    std::vector<double> xp = xd;
+                    double scale = 0, err = 0;
+                    for (size_t i = 0; i < count; ++i) {
+                        xp[i] = xd[i] + step;
+                        const double up = ref.score(xp, v);
+                        xp[i] = xd[i] - step;
+                        const double dn = ref.score(xp, v);
+                        xp[i] = xd[i];
+                        const double fd = -(up - dn) / (2 * step);
+                        scale = std::max(scale, std::fabs(fd));
+                        err = std::max(err, std::fabs(double(gr[i]) - fd));
+                    }
+                    INFO("max |grad - fd| " << err << " max |fd| " << scale);
+                    CHECK(scale > 1e-4);
+                    CHECK(err <= 1e-4 * scale);
+                    worst = std::max(worst, err / scale);
+                }
+            }
+        }
+        std::printf("  %s head%s: worst max|grad - fd| / max|fd| %.3g\n", ood_head_type_name(kind.type),
+                    kind.reduce ? "" : " without reduce (hs)", worst);
+    }
 }
 
 TEST_CASE("OOD gradient splits the gradient between tied maxima as torch.amax") {
