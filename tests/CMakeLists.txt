@@ -36,6 +36,13 @@ exot_script_test(make_variant_weights make_variant_weights.sh ${CMAKE_SOURCE_DIR
 set_tests_properties(make_variant_weights PROPERTIES FIXTURES_SETUP variants FIXTURES_REQUIRED seed1
   SKIP_RETURN_CODE 77 TIMEOUT 900)
 
+# The converter's variant flags, --config yaml, detection and refusals; the engine's refusal of
+# an hs config over reduceNet tensors.
+add_test(NAME convert_variants
+  COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/convert_variants.py ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA}
+          $<TARGET_FILE:exot>)
+set_tests_properties(convert_variants PROPERTIES FIXTURES_REQUIRED "seed1;variants" TIMEOUT 900 SKIP_RETURN_CODE 77)
+
 # Writes testdata/tiny.exot: a small seeded model for the unit tests (no fixtures needed).
 exot_script_test(make_tiny_weights make_tiny_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
 set_tests_properties(make_tiny_weights PROPERTIES FIXTURES_SETUP tiny TIMEOUT 300)
