@@ -117,6 +117,11 @@ std::string format_bench_report(const FrameBench& b, double peak, bool per_node)
     line("template update", pt);
     line("  OOD head forward", po);
     line("  ODIN step (grad + perturb + rerun)", pd);
+    if (!b.ood_variant.empty())
+        appendf(o, "OOD variant: %s; %.3f GMAC head forward; the head needs %s. This engine runs the head after "
+                   "the whole search graph for every variant (the two cores split each node), so the input changes "
+                   "the head's cost, not the frame's ordering\n",
+                b.ood_variant.c_str(), b.ood_macs / 1e9, b.ood_waits_for.c_str());
     const double gflops = frame_gflops(b);
     appendf(o,
             "exit-aware frame: %.2f GMAC, %.1f GFLOP/s = %.1f%% of peak; ODIN overhead %.1f%% of the frame "
@@ -184,6 +189,8 @@ std::string bench_json(const FrameBench& b, const PeakGflops& peak, int threads,
     field("template_ms_p50", num(percentiles(ex.template_ms).p50));
     field("ood_head_ms_p50", num(percentiles(ex.ood_ms).p50));
     field("odin_step_ms_p50", num(percentiles(ex.odin_ms).p50));
+    field("ood_variant", b.ood_variant.empty() ? "null" : json_string(b.ood_variant));
+    field("ood_head_gmac", num(b.ood_macs / 1e9));
     field("peak_gflops", num(peak.used));
     field("peak_gflops_avx512", num(peak.avx512));
     field("peak_gflops_avx2", num(peak.avx2));

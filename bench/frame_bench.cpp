@@ -89,6 +89,26 @@ FrameBench run_frame_bench(const FrameBenchSettings& s, const std::vector<Image>
     b.template_macs = probe.template_graph().total_macs();
     // The ODIN step: the input gradient (about one head forward) plus the head's re-run.
     b.exit_macs = b.exit_aware.search_macs + 3 * b.ood_macs;
+    const ExotConfig& c = weights->cfg;
+    if (c.ood_head) {
+        b.ood_variant = std::string("head input ") + ood_head_input_name(c.ood_input) + ", head " +
+                        ood_head_type_name(c.ood_type);
+        switch (c.ood_input) {
+            case OodHeadInput::Backbone:
+                b.ood_waits_for = "the search backbone + bottleneck only (could overlap the transformer)";
+                break;
+            case OodHeadInput::EncFeat:
+                b.ood_waits_for = "the encoder (its search tokens): head + ODIN step follow it on the critical path";
+                break;
+            case OodHeadInput::SimFeat:
+                b.ood_waits_for = "the encoder and decoder (enc . hs similarity): head + ODIN step follow them on the "
+                                  "critical path";
+                break;
+            case OodHeadInput::Hs:
+                b.ood_waits_for = "the decoder (hs): the MLP-only head and its ODIN step follow it on the critical path";
+                break;
+        }
+    }
     return b;
 }
 

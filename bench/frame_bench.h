@@ -61,6 +61,8 @@ struct FrameBench {
     double ood_macs = 0;             // the OOD head's forward
     double template_macs = 0;        // the template graph
     double exit_macs = 0;            // the exit-aware frame: search graph, head, ODIN step
+    std::string ood_variant;         // "head input X, head Y" of the weights file ("" without a head)
+    std::string ood_waits_for;       // what must have run before the OOD head can start
 };
 
 // The three runs. The baseline is fp32 sgemm: it runs on fp32 weights whatever the precision.

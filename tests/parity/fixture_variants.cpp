@@ -14,6 +14,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "engine/cpu_features.h"
 #include "tests/support/clip_a.h"
 #include "tests/support/kernel_checks.h"
 #include "tracker/core/tracking_loop.h"
@@ -294,5 +295,45 @@ TEST_CASE("variants: replay of clip A on every frame") {
         }
         std::printf("  %s replay (%zu frames): box %.3g of the crop, conf %.3g, score rel %.3g, perturbed score rel %.3g\n",
                     v.name.c_str(), ref_frames.rows.size(), worst_box, worst_conf, worst_score, worst_pert);
+    }
+}
+
+TEST_CASE("variants: the bf16 path runs every head (score, gradient direction, perturbed score)") {
+    if (!bf16_available()) {
+        MESSAGE("skipped: this CPU (or the active ISA) has no AVX512_BF16");
+        return;
+    }
+    for (const Variant& v : variants()) {
+        CAPTURE(v.name);
+        // bf16 packs the convolutions and linear layers; cos / euc read h's weight in fp32.
+        auto w = ExotWeights::load(v.weights(), Precision::BF16);
+        const OodHeadWeights& ow = w->ood;
+        const int P = ow.input_pixels(), C = ow.in_channels;
+        OodHead head(ow), perturbed(ow);
+        OodGradient backward(ow);
+        const std::vector<float> x = transpose(ref(v, "odin_batch_feat"), C, P);
+        head.forward(x.data());
+        std::vector<float> grad(x.size()), x_hat(x.size());
+        backward.input_gradient(head, OdinVersion::Ori, grad.data());
+        odin_perturb(x.data(), grad.data(), P, C, w->cfg.norm_std.data(), float(w->cfg.odin_epsilon), x_hat.data(), nullptr);
+        perturbed.forward(x_hat.data());
+        const std::vector<float> rg = transpose(ref(v, "odin_grad_batch_feat"), C, P);
+        double dot = 0, n1 = 0, n2 = 0;
+        for (size_t i = 0; i < grad.size(); ++i) {
+            dot += double(grad[i]) * rg[i];
+            n1 += double(grad[i]) * grad[i];
+            n2 += double(rg[i]) * rg[i];
+        }
+        const double cosine = dot / std::sqrt(n1 * n2);
+        const std::vector<float> rf = ref(v, v.cls() ? "cls_logits" : "odin_f"),
+                                 rfp = ref(v, v.cls() ? "cls_logits_perturbed" : "odin_f_perturbed");
+        const double f_ref = *std::max_element(rf.begin(), rf.end()), fp_ref = *std::max_element(rfp.begin(), rfp.end());
+        const double se = std::fabs(score(head) - f_ref) / std::fabs(f_ref),
+                     pe = std::fabs(score(perturbed) - fp_ref) / std::fabs(fp_ref);
+        std::printf("  %s bf16: score rel %.3g, perturbed score rel %.3g, gradient cosine to fp32 reference %.5f\n",
+                    v.name.c_str(), se, pe, cosine);
+        CHECK(se <= 2e-2);
+        CHECK(pe <= 2e-2);
+        CHECK(cosine >= 0.95);   // the ReLU masks come from the bf16 forward (backbone-cos: 0.977)
     }
 }
