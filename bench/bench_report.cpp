@@ -118,10 +118,10 @@ std::string format_bench_report(const FrameBench& b, double peak, bool per_node)
     line("  OOD head forward", po);
     line("  ODIN step (grad + perturb + rerun)", pd);
     if (!b.ood_variant.empty())
-        appendf(o, "OOD variant: %s; %.3f GMAC head forward; the head needs %s. This engine runs the head after "
+        appendf(o, "OOD variant: %s; head forward %.2f MMAC; the head needs %s. This engine runs the head after "
                    "the whole search graph for every variant (the two cores split each node), so the input changes "
                    "the head's cost, not the frame's ordering\n",
-                b.ood_variant.c_str(), b.ood_macs / 1e9, b.ood_waits_for.c_str());
+                b.ood_variant.c_str(), b.ood_macs / 1e6, b.ood_waits_for.c_str());
     const double gflops = frame_gflops(b);
     appendf(o,
             "exit-aware frame: %.2f GMAC, %.1f GFLOP/s = %.1f%% of peak; ODIN overhead %.1f%% of the frame "
