@@ -41,7 +41,7 @@ set_tests_properties(make_variant_weights PROPERTIES FIXTURES_SETUP variants FIX
 add_test(NAME convert_variants
   COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/convert_variants.py ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA}
           $<TARGET_FILE:exot>)
-set_tests_properties(convert_variants PROPERTIES FIXTURES_REQUIRED "seed1;variants" TIMEOUT 900 SKIP_RETURN_CODE 77)
+set_tests_properties(convert_variants PROPERTIES FIXTURES_REQUIRED "seed1;variants;tiny" TIMEOUT 900 SKIP_RETURN_CODE 77)
 
 # Writes testdata/tiny.exot: a small seeded model for the unit tests (no fixtures needed).
 exot_script_test(make_tiny_weights make_tiny_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})

@@ -131,9 +131,10 @@ def resolve_variant(sd, args, hidden_dim, log):
             log("note: OOD head without reduceNet detected: head input hs (upstream's ODIN_large_MLP layout)")
         if head_abs == "hs" and reduce:
             fail("head input hs, but the checkpoint's OOD head has odin_cls.reduceNet.*: that is upstream's ODIN_MLP "
-                 "built for hs, whose reduce convolutions need a 20x20 map and whose first layer takes 512 values, "
-                 "so it cannot run on the 256-value decoder output (upstream fails on frame 1 too). Only an hs head "
-                 "without reduceNet (ODIN_large_MLP, first layer 256x256) runs")
+                 "built for hs, whose reduce convolutions need a 20x20 map and whose first layer takes %d values, "
+                 "so it cannot run on the %d-value decoder output (upstream fails on frame 1 too). Only an hs head "
+                 "without reduceNet (ODIN_large_MLP, first layer %dx%d) runs"
+                 % (int(fc0.shape[1]) if fc0 is not None else 0, hidden_dim, hidden_dim, hidden_dim))
     head_abs = head_abs or exot_arch.DEFAULT_CONFIG["ood_head_input"]
     odin_type = odin_type or exot_arch.DEFAULT_CONFIG["ood_head_type"]
     why = exot_arch.ood_variant_problem(head_abs, odin_type)

@@ -15,8 +15,7 @@ import exot_format  # noqa: E402
 vdir = os.path.join(testdata, "variants")
 seed1, hs_ori, hs_large = (os.path.join(testdata, "seed1.pth.tar"), os.path.join(vdir, "hs-ori.pth.tar"),
                            os.path.join(vdir, "hs-large.pth.tar"))
-cls = os.path.join(vdir, "backbone-cls.pth.tar")
-for p in (seed1, hs_ori, hs_large, cls):
+for p in (seed1, hs_ori, hs_large, os.path.join(testdata, "tiny-hs-ori.pth.tar")):
     if not os.path.exists(p):
         if os.environ.get("EXOT_REQUIRE_FIXTURES") == "1":
             print("FAIL: %s missing (make_variant_weights did not run)" % p)
@@ -39,12 +38,17 @@ def check(cond, what):
 
 conv = [sys.executable, os.path.join(src, "tools", "convert_weights.py")]
 out = os.path.join(vdir, "convert_test.exot")
+# The flag and yaml checks run on the tiny model's checkpoints (make_tiny_weights), the refusal
+# of upstream's hs head and the hs detection on the full-size seed-1 ones.
+tiny = os.path.join(testdata, "tiny.pth.tar")
+tiny_hs, tiny_cls = os.path.join(testdata, "tiny-hs-ori.pth.tar"), os.path.join(testdata, "tiny-backbone-cls.pth.tar")
 
 
 def convert(ckpt, *flags):
     if os.path.exists(out):
         os.remove(out)
-    r = subprocess.run(conv + [ckpt, "-o", out, "--quiet"] + list(flags), capture_output=True, text=True)
+    extra = ["--num-heads", "4"] if os.path.basename(ckpt).startswith("tiny") else []
+    r = subprocess.run(conv + [ckpt, "-o", out, "--quiet"] + extra + list(flags), capture_output=True, text=True)
     return r.returncode, r.stderr
 
 
@@ -67,33 +71,33 @@ def yaml(name, head_abs, odin_type):
 
 
 # The default is backbone / ori; flags and the yaml choose the rest.
-rc, err = convert(seed1)
+rc, err = convert(tiny)
 check(rc == 0 and variant_of(out) == ("backbone", "ori"), "default variant: %d %s" % (rc, err))
-rc, err = convert(seed1, "--head-abs", "sim_feat", "--odin-type", "euc")
+rc, err = convert(tiny, "--head-abs", "sim_feat", "--odin-type", "euc")
 check(rc == 0 and variant_of(out) == ("sim_feat", "euc"), "flags: %d %s" % (rc, err))
-rc, err = convert(seed1, "--config", yaml("sim.yaml", "sim_feat", None))
+rc, err = convert(tiny, "--config", yaml("sim.yaml", "sim_feat", None))
 check(rc == 0 and variant_of(out) == ("sim_feat", "ori"), "yaml HEAD_ABS only: %d %s" % (rc, err))
-rc, err = convert(seed1, "--config", yaml("enc_cos.yaml", "enc_feat", "cos"))
+rc, err = convert(tiny, "--config", yaml("enc_cos.yaml", "enc_feat", "cos"))
 check(rc == 0 and variant_of(out) == ("enc_feat", "cos"), "yaml both keys: %d %s" % (rc, err))
-rc, err = convert(seed1, "--config", yaml("enc_cos.yaml", "enc_feat", "cos"), "--head-abs", "backbone")
+rc, err = convert(tiny, "--config", yaml("enc_cos.yaml", "enc_feat", "cos"), "--head-abs", "backbone")
 check(rc != 0 and "contradicts" in err and not os.path.exists(out), "flag against yaml refused: %s" % err)
-rc, err = convert(seed1, "--config", yaml("bad.yaml", "decoder", None))
+rc, err = convert(tiny, "--config", yaml("bad.yaml", "decoder", None))
 check(rc != 0 and "MODEL.HEAD_ABS" in err, "unknown yaml value refused: %s" % err)
-rc, err = convert(seed1, "--config", os.path.join(vdir, "no_such.yaml"))
+rc, err = convert(tiny, "--config", os.path.join(vdir, "no_such.yaml"))
 check(rc != 0 and "no such file" in err, "missing yaml refused: %s" % err)
 
 # What the tensors reveal: hs without reduceNet, obj_cls.* = cls.
 rc, err = convert(hs_large)
 check(rc == 0 and variant_of(out) == ("hs", "ori"), "hs head detected from the state_dict: %d %s" % (rc, err))
-rc, err = convert(hs_large, "--head-abs", "backbone")
+rc, err = convert(tiny_hs, "--head-abs", "backbone")
 check(rc != 0 and "no reduceNet" in err and "hs head" in err, "hs head as backbone refused: %s" % err)
-rc, err = convert(cls)
+rc, err = convert(tiny_cls)
 check(rc == 0 and variant_of(out) == ("backbone", "cls"), "cls head detected: %d %s" % (rc, err))
-rc, err = convert(cls, "--odin-type", "cos")
+rc, err = convert(tiny_cls, "--odin-type", "cos")
 check(rc != 0 and "CLS_MLP" in err, "cls checkpoint as cos refused: %s" % err)
-rc, err = convert(seed1, "--odin-type", "cls")
+rc, err = convert(tiny, "--odin-type", "cls")
 check(rc != 0 and "obj_cls" in err, "cls without obj_cls refused: %s" % err)
-rc, err = convert(cls, "--odin-version", "g")
+rc, err = convert(tiny_cls, "--odin-version", "g")
 check(rc != 0 and "no" in err and "g" in err, "cls with odin version g refused: %s" % err)
 
 # Combinations upstream cannot build, each with its reason; nothing is written.
@@ -101,7 +105,7 @@ rc, err = convert(hs_ori, "--head-abs", "hs")
 check(rc != 0 and "reduceNet" in err and "cannot run" in err and not os.path.exists(out),
       "hs checkpoint with the unusable reduceNet refused: %s" % err)
 for t in ("cos", "euc"):
-    rc, err = convert(hs_large, "--odin-type", t)
+    rc, err = convert(tiny_hs, "--odin-type", t)
     check(rc != 0 and "reduce convolutions" in err, "hs with %s refused: %s" % (t, err))
 
 # The engine refuses an hs config over a file that carries reduceNet (written without the converter).

@@ -16,6 +16,9 @@ echo "tiny checkpoint ready: $out/tiny.exot"
 # testdata/tiny-INPUT-TYPE.exot; hs has no reduceNet, cls holds obj_cls.* (the upstream layouts).
 for v in enc_feat-ori sim_feat-ori hs-ori backbone-cos backbone-euc backbone-cls sim_feat-cos sim_feat-euc enc_feat-cls; do
   head_abs=${v%-*}; odin_type=${v#*-}
+  exot=$out/tiny-$v.exot
+  if [ -f "$exot" ] && [ "$exot" -nt "$src/tools/convert_weights.py" ] && [ "$exot" -nt "$src/tools/exot_arch.py" ] &&
+     [ "$exot" -nt "$src/tools/make_seeded_checkpoint.py" ]; then continue; fi
   "$py" "$src/tools/make_seeded_checkpoint.py" --seed 3 -o "$out/tiny-$v.pth.tar" "${arch[@]}" \
     --set ood_head_input=$head_abs --set ood_head_type=$odin_type
   "$py" "$src/tools/convert_weights.py" "$out/tiny-$v.pth.tar" -o "$out/tiny-$v.exot" --num-heads 4 --quiet \
