@@ -133,7 +133,8 @@ std::string ood_param_prefix(const ExotConfig& c) { return c.ood_type == OodHead
 
 void check_params(const WeightsFile& f, const ExotConfig& c) {
     if (c.ood_head && c.ood_input == OodHeadInput::Hs && f.find("odin_cls.reduceNet.1.weight"))
-        f.fail("the OOD head reads hs (the 256-value decoder output) but the file holds odin_cls.reduceNet.*: "
+        f.fail("the OOD head reads hs (the " + std::to_string(c.hidden_dim) +
+               "-value decoder output) but the file holds odin_cls.reduceNet.*: "
                "upstream's ODIN_MLP for hs, whose reduce convolutions need a 20x20 map and whose first linear "
                "layer takes the reduce width, so it cannot run on hs (upstream fails on frame 1). Convert a checkpoint "
                "without odin_cls.reduceNet (the ODIN_large_MLP layout) instead");
