@@ -82,6 +82,8 @@ struct FrameBench {
     std::vector<double> contend_quiet_ms;
     FrameTimings contended;
     std::string contend_note;        // what the busy loop was
+    std::string ood_variant;         // "head input X, head Y" of the weights file ("" without a head)
+    std::string ood_waits_for;       // what must have run before the OOD head can start
 };
 
 // The three runs. The baseline is fp32 sgemm: it runs on fp32 weights whatever the precision.

@@ -30,6 +30,19 @@ endfunction()
 exot_script_test(make_seed1_weights make_seed1_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
 set_tests_properties(make_seed1_weights PROPERTIES FIXTURES_SETUP seed1 SKIP_RETURN_CODE 77 TIMEOUT 600)
 
+# Writes testdata/variants/VARIANT.exot for each OOD-head variant with reference data (the
+# fixtures' variants/variants.tsv), from the seed-1 checkpoints of their manifests.
+exot_script_test(make_variant_weights make_variant_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
+set_tests_properties(make_variant_weights PROPERTIES FIXTURES_SETUP variants FIXTURES_REQUIRED seed1
+  SKIP_RETURN_CODE 77 TIMEOUT 900)
+
+# The converter's variant flags, --config yaml, detection and refusals; the engine's refusal of
+# an hs config over reduceNet tensors.
+add_test(NAME convert_variants
+  COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/convert_variants.py ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA}
+          $<TARGET_FILE:exot>)
+set_tests_properties(convert_variants PROPERTIES FIXTURES_REQUIRED "seed1;variants;tiny" TIMEOUT 900 SKIP_RETURN_CODE 77)
+
 # Writes testdata/tiny.exot: a small seeded model for the unit tests (no fixtures needed).
 exot_script_test(make_tiny_weights make_tiny_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
 set_tests_properties(make_tiny_weights PROPERTIES FIXTURES_SETUP tiny TIMEOUT 300)
@@ -58,6 +71,7 @@ foreach(src ${FIXTURE_TESTS})
   set_tests_properties(${name} PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77 FIXTURES_REQUIRED "seed1;tiny"
     ENVIRONMENT "EXOT_BIN=$<TARGET_FILE:exot>")
 endforeach()
+set_tests_properties(fixture_variants PROPERTIES FIXTURES_REQUIRED "seed1;tiny;variants")
 
 # test_robot_example runs the in-tree build of examples/robot_example.
 if(TARGET robot_example AND TARGET test_robot_example)
