@@ -156,7 +156,7 @@ TEST_CASE("eval writes toolkit-format results and a JSON summary that matches th
     {
         const std::string s = slurp(out1 + "/seqB_scores.txt");
         CHECK(contains(s, "# exot eval: odin_epsilon=0.0025 exit_window=20 exit_threshold=0.55 exit_hold=0 odin=1 "
-                          "weights=" + exot::weights_fingerprint(tiny_weights_path()) + " init_frame=0\n"
+                          "exit_frames_on=1 exit_frames_off=1 hold_threshold=exit_threshold weights=" + exot::weights_fingerprint(tiny_weights_path()) + " init_frame=0\n"
                           "# conf,score,score_perturbed,score_avg,exit\n"));
     }
 

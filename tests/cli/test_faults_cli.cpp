@@ -61,7 +61,16 @@ std::string long_clip(int n) {
     return dir;
 }
 
-std::string without_ms(const std::string& jsonl) { return std::regex_replace(jsonl, std::regex("\"ms\":[0-9.]+"), ""); }
+// The JSONL without what differs between two runs: the times and the end record's timing.
+std::string without_ms(const std::string& jsonl) {
+    return std::regex_replace(jsonl, std::regex("\"(ms|ms_read|ms_network|t_capture|t_done|t_done_wall)\":[0-9.e+-]+"), "");
+}
+
+size_t frame_records(const std::string& jsonl) {
+    size_t n = 0;
+    for (size_t at = jsonl.find("{\"frame\":"); at != std::string::npos; at = jsonl.find("\n{\"frame\":", at + 1)) ++n;
+    return n;
+}
 
 std::vector<std::string> part_files(const std::string& dir) {
     std::vector<std::string> v;
@@ -106,8 +115,8 @@ TEST_CASE("replacing and truncating the weights file while track runs changes no
     const int st = ::pclose(p);
     REQUIRE(WIFEXITED(st));
     CHECK(WEXITSTATUS(st) == 0);
-    CHECK(std::count(got.begin(), got.end(), '\n') == 400);
-    CHECK(std::count(ref.begin(), ref.end(), '\n') == 400);
+    CHECK(frame_records(got) == 400);
+    CHECK(frame_records(ref) == 400);
     CHECK(without_ms(got) == without_ms(ref));
 }
 

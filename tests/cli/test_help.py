@@ -60,7 +60,7 @@ for path in sources:
             continue
         check(re.search(r"--%s(?![a-z0-9-])" % re.escape(o), explanation) is not None,
               "exot %s --help explains --%s" % (cmd, o))
-        check(re.search(r"--%s(?![a-z0-9-])" % re.escape(o), "\n".join(lines[:i])) is not None or o in ("child", "progress-file"),
+        check(re.search(r"--%s(?![a-z0-9-])" % re.escape(o), "\n".join(lines[:i])) is not None or o in ("child", "progress-file", "weights-fingerprint"),
               "exot %s --help's synopsis shows --%s" % (cmd, o))
 
 if failures:

@@ -93,12 +93,12 @@ TEST_CASE("--shard K/N counts K from 0") {
 TEST_CASE("the run fingerprint: written, read back, and what differs") {
     exot::RunFingerprint f;
     f.weights = "fnv1a64:0123456789abcdef:42";
-    f.settings = exot::ResolvedSettings{0.0025, 20, -1.4379124343395233, true, true, 1, 1, -1.4379124343395233};
+    f.settings = exot::ResolvedSettings{0.0025, 20, -1.4379124343395233, true, true, 1, 1, NAN};
     f.recorded = true;
     const std::string words = exot::fingerprint_words(f);
     CHECK(words ==
           "odin_epsilon=0.0025 exit_window=20 exit_threshold=-1.4379124343395233 exit_hold=1 odin=1 "
-          "exit_frames_on=1 exit_frames_off=1 hold_threshold=-1.4379124343395233 weights=fnv1a64:0123456789abcdef:42");
+          "exit_frames_on=1 exit_frames_off=1 hold_threshold=exit_threshold weights=fnv1a64:0123456789abcdef:42");
     const exot::RunFingerprint back = exot::parse_fingerprint(exot::split_key_value_words(words + " init_frame=3"));
     CHECK(back.recorded);
     CHECK(exot::fingerprint_differences(back, f).empty());

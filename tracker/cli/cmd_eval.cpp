@@ -73,7 +73,7 @@ const char* kEvalUsage =
     "--config FILE: odin_epsilon, exit_threshold, exit_window as 'exot calibrate --out' writes them;\n"
     "--epsilon E, --exit-window W, --exit-threshold PHI, --exit-hold 0|1 override it and the weights\n"
     "file's defaults; --no-odin: no ODIN perturbation (the exit decision uses the plain score).\n"
-    "--child, --progress-file FILE: internal, how --jobs starts its child processes.";
+    "--child, --progress-file FILE, --weights-fingerprint FP: internal, how --jobs starts its child processes.";
 
 std::string exact(double v) {
     char buf[64];

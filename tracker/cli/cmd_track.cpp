@@ -28,11 +28,14 @@ namespace exot {
 namespace {
 
 const char* kTrackUsage =
-    "usage: exot track --weights W.exot (--frames DIR|VIDEO | --camera N) [--init x,y,w,h]\n"
+    "usage: exot track --weights W.exot (--frames DIR|VIDEO | --camera N|PATH) [--init x,y,w,h]\n"
     "                  [--out results.tsv] [--jsonl] [--visualize OUT_DIR|OUT.mp4|OUT.avi] [--max-frames N]\n"
     "                  [--threads N] [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--exit-hold 0|1]\n"
     "                  [--no-odin]\n"
     "                  [--config OPTIONS.txt] [--dump DIR] [--replay REF.tsv] [--precision P] [--quiet]\n"
+    "                  [--skip-bad-frames] [--control stdin|FIFO] [--camera-size WxH] [--camera-fps F]\n"
+    "                  [--latest-frame 0|1] [--intrinsics fx,fy,cx,cy (--depth Z | --px-per-mm S)]\n"
+    "                  [--exit-frames-on N] [--exit-frames-off N]\n"
     "--frames takes a folder of PNG/JPEG frames (name order; --init defaults to DIR/init.txt), a\n"
     "sequence folder in the TREK-150 layout (DIR/img/, DIR/groundtruth_rect.txt: --init defaults to\n"
     "its first box) or a video file (dynamic build only); --camera N reads /dev/videoN until\n"

@@ -62,7 +62,7 @@ ResolvedSettings resolve_settings(const ExotConfig& c, const TrackerOptions& opt
     r.odin = opt.odin;
     r.exit_frames_on = opt.exit_frames_on;
     r.exit_frames_off = opt.exit_frames_off;
-    r.hold_threshold = std::isnan(opt.hold_threshold) ? r.exit_threshold : opt.hold_threshold;
+    r.hold_threshold = opt.hold_threshold;
     return r;
 }
 
@@ -73,7 +73,7 @@ TrackingLoop::TrackingLoop(std::shared_ptr<const ExotWeights> weights, const Tra
     epsilon_ = r.epsilon;
     exit_hold_ = r.exit_hold;
     exit_ = ExitDecision(r.exit_window, r.exit_threshold, r.exit_frames_on, r.exit_frames_off);
-    hold_threshold_ = r.hold_threshold;
+    hold_threshold_ = std::isnan(r.hold_threshold) ? r.exit_threshold : r.hold_threshold;
     if (const OodHead* ood = net_.ood_head(); ood && opt_.odin) {
         const OodHeadWeights& w = ood->weights();
         odin_grad_ = std::make_unique<OodGradient>(w, net_.gemm_kernels());

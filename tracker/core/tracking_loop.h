@@ -50,7 +50,7 @@ struct ResolvedSettings {
     bool exit_hold = false;
     bool odin = true;
     int exit_frames_on = 1, exit_frames_off = 1;
-    double hold_threshold = 0;  // the exit threshold unless the options set one
+    double hold_threshold = NAN;  // NaN: the hold compares with the exit threshold (the options set none)
 };
 ResolvedSettings resolve_settings(const ExotConfig& config, const TrackerOptions& opt);
 

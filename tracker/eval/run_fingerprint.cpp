@@ -53,12 +53,17 @@ RunFingerprint run_fingerprint(const std::string& weights_fp, const ExotConfig& 
     return f;
 }
 
+namespace {
+// The hold's own threshold, or "exit_threshold" when it follows the exit threshold.
+std::string hold_text(double v) { return std::isnan(v) ? "exit_threshold" : shortest(v); }
+}  // namespace
+
 std::string fingerprint_words(const RunFingerprint& f) {
     const ResolvedSettings& s = f.settings;
     return "odin_epsilon=" + shortest(s.epsilon) + " exit_window=" + std::to_string(s.exit_window) +
            " exit_threshold=" + shortest(s.exit_threshold) + " exit_hold=" + (s.exit_hold ? "1" : "0") +
            " odin=" + (s.odin ? "1" : "0") + " exit_frames_on=" + std::to_string(s.exit_frames_on) +
-           " exit_frames_off=" + std::to_string(s.exit_frames_off) + " hold_threshold=" + shortest(s.hold_threshold) +
+           " exit_frames_off=" + std::to_string(s.exit_frames_off) + " hold_threshold=" + hold_text(s.hold_threshold) +
            " weights=" + (f.weights.empty() ? "unknown" : f.weights);
 }
 
@@ -84,7 +89,7 @@ RunFingerprint parse_fingerprint(const std::vector<std::pair<std::string, std::s
         else if (key == "exit_frames_off")
             f.settings.exit_frames_off = static_cast<int>(v), seen |= 128;
         else if (key == "hold_threshold")
-            f.settings.hold_threshold = v, seen |= 256;
+            f.settings.hold_threshold = value == "exit_threshold" ? NAN : v, seen |= 256;
     }
     f.recorded = seen == 511 && !f.weights.empty();
     return f;
@@ -105,7 +110,7 @@ std::string fingerprint_differences(const RunFingerprint& a, const RunFingerprin
     item("odin", s.odin ? "1" : "0", t.odin ? "1" : "0");
     item("exit_frames_on", std::to_string(s.exit_frames_on), std::to_string(t.exit_frames_on));
     item("exit_frames_off", std::to_string(s.exit_frames_off), std::to_string(t.exit_frames_off));
-    item("hold_threshold", shortest(s.hold_threshold), shortest(t.hold_threshold));
+    item("hold_threshold", hold_text(s.hold_threshold), hold_text(t.hold_threshold));
     return o;
 }
 
