@@ -122,11 +122,13 @@ TEST_CASE("SIGTERM and SIGINT end a folder run cleanly: summary, end record, com
     for (const char* sig : {"TERM", "INT"}) {
         const std::string vis = scratch.fresh(std::string("vis_") + sig);
         Run r = run_script(std::string("signal_") + sig,
-                           track_cmd("--frames " + quoted(kBelt) + " --jsonl --visualize " + quoted(vis)) +
+                           // $OUT exists before the loop polls it (the background job may not have opened it yet).
+                           ": >\"$OUT\"\n" +
+                               track_cmd("--frames " + quoted(kBelt) + " --jsonl --visualize " + quoted(vis)) +
                                " >\"$OUT\" 2>\"$ERR\" &\npid=$!\n"
                                "i=0; while [ $i -lt 400 ] && [ \"$(wc -l <\"$OUT\")\" -lt 5 ]; do sleep 0.05; i=$((i+1)); done\n"
                                "kill -" + std::string(sig) + " $pid\nwait $pid\necho rc=$?\n");
-        INFO(sig << ": " << r.err);
+        INFO(std::string(sig) << ": " << r.err << " script: " << r.script_out);
         CHECK(r.rc == (std::string(sig) == "TERM" ? 143 : 130));
         const std::vector<std::string> l = lines_of(r.out);
         REQUIRE(!l.empty());
