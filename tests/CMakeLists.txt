@@ -142,3 +142,9 @@ add_test(NAME slurm_eval_array
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/slurm_eval_array.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:exot>
           ${EXOT_TESTDATA})
 set_tests_properties(slurm_eval_array PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+
+# tools/setup_debian.sh's lists cover what the build, tests and tools use (--runtime: the
+# engine's alone), and the README names them.
+add_test(NAME setup_packages
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_setup_packages.sh ${CMAKE_SOURCE_DIR} ${SYSTEM_PYTHON})
+set_tests_properties(setup_packages PROPERTIES TIMEOUT 300)
