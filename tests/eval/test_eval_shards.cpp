@@ -70,7 +70,7 @@ TEST_CASE("shards: every sequence in exactly one part, balanced by frames, whate
             for (const exot::Sequence* q : j[0].sequences) ++seen[q->name];
         }
         CHECK(seen.size() == 150);
-        for (const auto& [name, count] : seen) CHECK_MESSAGE(count == 1, name);
+        for (const auto& name_count : seen) CHECK_MESSAGE(name_count.second == 1, name_count.first);
         // The same names and lengths listed backwards: the same part for each name.
         exot::DatasetSplit reversed = split;
         std::reverse(reversed.sequences.begin(), reversed.sequences.end());

@@ -54,7 +54,8 @@ void check_split_independent(const std::function<void(std::vector<float>&)>& f, 
 
 TEST_CASE("GEMMs give the same bits however their tasks are split") {
     exot_test::RestoreRuntime restore;
-    for (const auto& [M, N, K] : std::vector<std::array<int64_t, 3>>{{528, 256, 256}, {400, 1024, 256}, {97, 70, 300}}) {
+    for (const auto& mnk : std::vector<std::array<int64_t, 3>>{{528, 256, 256}, {400, 1024, 256}, {97, 70, 300}}) {
+        const int64_t M = mnk[0], N = mnk[1], K = mnk[2];  // plain names: the lambdas below capture them
         const std::vector<float> a = random_vec(size_t(M * K), 1u), w = random_vec(size_t(N * K), 2u),
                                  bias = random_vec(size_t(N), 3u);
         const PackedMatrix B = pack_weights(w.data(), N, K, K);

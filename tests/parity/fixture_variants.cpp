@@ -206,7 +206,9 @@ TEST_CASE("variants: the head, its gradient and the ODIN step on the reference's
                 got.push_back({"h_pert_max", odin_score(perturbed, OdinVersion::H, nullptr)});
                 got.push_back({"g_pert", perturbed.g()});
             }
-            for (const auto& [col, val] : got) {
+            for (const auto& col_val : got) {  // no structured binding: CHECK_MESSAGE captures it
+                const auto& col = col_val.first;
+                const double val = col_val.second;
                 const double r = sweep.at(i, col);
                 const double rel = std::fabs(val - r) / std::fabs(r);
                 worst = std::max(worst, rel);
