@@ -36,7 +36,10 @@ export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$(pwd)/tools/lsan_suppressions.
 export EXOT_SOAK_FRAMES=${EXOT_SOAK_FRAMES:-2000}
 set +e
 # slurm_eval_array runs the same eval code as test_eval_shards_cli, through Slurm daemons: once, in tools/test.sh.
-exclude=${SAN_EXCLUDE-^(convert_roundtrip|torch_model_parity|train_demo_smoke|slurm_eval_array)$}
+# fixture_variants replays 8 full-size ST50 variants frame by frame (386 s under ASan here); the
+# same heads and gradients run here in test_variants_cli (tiny models of every variant),
+# test_ood_gradient and fixture_replay.
+exclude=${SAN_EXCLUDE-^(convert_roundtrip|torch_model_parity|train_demo_smoke|slurm_eval_array|fixture_variants)$}
 (cd "$build" && ctest --output-on-failure -j1 ${SAN_TESTS:+-R "$SAN_TESTS"} ${exclude:+-E "$exclude"})
 rc=$?
 set -e
