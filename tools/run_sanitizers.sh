@@ -39,7 +39,9 @@ set +e
 # fixture_variants replays 8 full-size ST50 variants frame by frame (386 s under ASan here); the
 # same heads and gradients run here in test_variants_cli (tiny models of every variant),
 # test_ood_gradient and fixture_replay.
-exclude=${SAN_EXCLUDE-^(convert_roundtrip|torch_model_parity|train_demo_smoke|slurm_eval_array|fixture_variants)$}
+# install_package compiles a consumer with plain `g++ $(pkg-config ...)`, which cannot link the
+# sanitizer-instrumented library; it runs in tools/test.sh.
+exclude=${SAN_EXCLUDE-^(convert_roundtrip|torch_model_parity|train_demo_smoke|slurm_eval_array|fixture_variants|install_package)$}
 (cd "$build" && ctest --output-on-failure -j1 ${SAN_TESTS:+-R "$SAN_TESTS"} ${exclude:+-E "$exclude"})
 rc=$?
 set -e
