@@ -11,25 +11,13 @@ src, testdata = sys.argv[1], sys.argv[2]
 sys.path.insert(0, os.path.join(src, "tools"))
 import torch  # noqa: E402
 import exot_format  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from check_tally import Tally, require_inputs  # noqa: E402
 
-if not os.path.exists(os.path.join(testdata, "seed1.pth.tar")):
-    if os.environ.get("EXOT_REQUIRE_FIXTURES") == "1":
-        print("FAIL: seed-1 checkpoint missing (shared fixtures not found)")
-        sys.exit(1)
-    print("skipped: shared fixtures not found, no seed-1 checkpoint")
-    sys.exit(77)
+require_inputs([os.path.join(testdata, "seed1.pth.tar")], "shared fixtures not found, no seed-1 checkpoint")
 
-failures = []
-passed = 0
-
-
-def check(cond, what):
-    global passed
-    if cond:
-        passed += 1
-    else:
-        failures.append(what)
-        print("FAIL: " + what)
+tally = Tally()
+check = tally.check
 
 
 # 1. Every tensor of the converted file equals the checkpoint's, bit for bit, in order.
@@ -90,5 +78,4 @@ with open(junk, "wb") as f:
 r = subprocess.run(conv + [junk, "-o", os.path.join(testdata, "junk.exot")], capture_output=True, text=True)
 check(r.returncode != 0 and "cannot read checkpoint" in r.stderr, "junk refused: " + r.stderr)
 
-print("%d passed, %d failed" % (passed, len(failures)))
-sys.exit(1 if failures else 0)
+tally.finish()

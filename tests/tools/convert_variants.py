@@ -11,30 +11,17 @@ import sys
 src, testdata, exot_bin = sys.argv[1], sys.argv[2], sys.argv[3]
 sys.path.insert(0, os.path.join(src, "tools"))
 import exot_format  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from check_tally import Tally, require_inputs  # noqa: E402
 
 vdir = os.path.join(testdata, "variants")
 seed1, hs_ori, hs_large = (os.path.join(testdata, "seed1.pth.tar"), os.path.join(vdir, "hs-ori.pth.tar"),
                            os.path.join(vdir, "hs-large.pth.tar"))
-for p in (seed1, hs_ori, hs_large, os.path.join(testdata, "tiny-hs-ori.pth.tar")):
-    if not os.path.exists(p):
-        if os.environ.get("EXOT_REQUIRE_FIXTURES") == "1":
-            print("FAIL: %s missing (make_variant_weights did not run)" % p)
-            sys.exit(1)
-        print("skipped: %s missing (shared fixtures not found)" % p)
-        sys.exit(77)
+require_inputs((seed1, hs_ori, hs_large, os.path.join(testdata, "tiny-hs-ori.pth.tar")),
+               "make_variant_weights did not run, or the shared fixtures are missing")
 
-failures = []
-passed = 0
-
-
-def check(cond, what):
-    global passed
-    if cond:
-        passed += 1
-    else:
-        failures.append(what)
-        print("FAIL: " + what)
-
+tally = Tally()
+check = tally.check
 
 conv = [sys.executable, os.path.join(src, "tools", "convert_weights.py")]
 out = os.path.join(vdir, "convert_test.exot")
@@ -133,5 +120,4 @@ for name, want in (("sim_feat-ori", "head input sim_feat, head ori (paper: EXOT-
 
 if os.path.exists(out):
     os.remove(out)
-print("%d checks passed, %d failed" % (passed, len(failures)))
-sys.exit(1 if failures else 0)
+tally.finish()
