@@ -3,10 +3,7 @@
 // frame_source_v4l2.cpp for its camera path). Nothing else in the project includes OpenCV.
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <filesystem>
-#include <mutex>
-#include <thread>
 #include <stdexcept>
 #include <system_error>
 
@@ -16,6 +13,7 @@
 #include <opencv2/videoio/registry.hpp>
 
 #include "tracker/io/frame_source.h"
+#include "tracker/io/latest_frame_slot.h"
 #include "tracker/io/opencv_image.h"
 
 namespace exot {
@@ -105,11 +103,11 @@ private:
     double fps_ = 0;
 };
 
-// In latest-frame mode a thread reads the camera continuously and keeps only the newest frame;
-// next() takes it (a frame replaced before it was taken counts as dropped).
+// In latest-frame mode a LatestFrameSlot reads the camera continuously and keeps only the
+// newest frame; otherwise next() reads the device's own queue in order.
 class OpenCvCamera : public FrameSource {
 public:
-    explicit OpenCvCamera(const CameraOptions& o) : dev_(camera_device_path(o.device)), latest_(o.latest) {
+    explicit OpenCvCamera(const CameraOptions& o) : dev_(camera_device_path(o.device)) {
         name_ = "camera " + o.device;
         {
             QuietOpenCvLog quiet;
@@ -128,15 +126,9 @@ public:
         width_ = static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_WIDTH));
         height_ = static_cast<int>(cap_.get(cv::CAP_PROP_FRAME_HEIGHT));
         fps_ = cap_.get(cv::CAP_PROP_FPS);
-        if (latest_) reader_ = std::thread([this] { read_loop(); });
-    }
-
-    ~OpenCvCamera() override {
-        {
-            std::lock_guard<std::mutex> lock(mu_);
-            stop_ = true;
-        }
-        if (reader_.joinable()) reader_.join();
+        if (o.latest)
+            slot_ = std::make_unique<LatestFrameSlot<cv::Mat>>(
+                [this](cv::Mat& m) { return cap_.read(m) && !m.empty(); }, kMaxFailedReads);
     }
 
     bool next(Image& out, std::string* name) override {
@@ -144,20 +136,20 @@ public:
         if (name) *name = label;
         cv::Mat m;
         bool ok = false;
-        if (latest_) {
-            std::unique_lock<std::mutex> lock(mu_);
-            if (!cv_.wait_for(lock, std::chrono::seconds(5), [&] { return fresh_ || failed_; }))
-                throw std::runtime_error(label + ": the camera delivered no frame within 5 s");
-            if (failed_ && !fresh_) throw std::runtime_error(label + ": the camera stopped delivering frames");
-            m = std::move(newest_);
-            ok = fresh_ && !newest_bad_;
-            fresh_ = false;
-            capture_time_ = newest_time_;
+        if (slot_) {
+            switch (slot_->take(m, capture_time_, std::chrono::seconds(5))) {
+                case LatestFrameSlot<cv::Mat>::Take::Good: ok = true; break;
+                case LatestFrameSlot<cv::Mat>::Take::BadFrame: break;
+                case LatestFrameSlot<cv::Mat>::Take::Timeout:
+                    throw std::runtime_error(label + ": the camera delivered no frame within 5 s");
+                case LatestFrameSlot<cv::Mat>::Take::DeviceGone:
+                    throw std::runtime_error(label + ": the camera stopped delivering frames");
+            }
         } else {
-            ok = cap_.read(m);
+            ok = cap_.read(m) && !m.empty();
             capture_time_ = NAN;
         }
-        if (!ok || m.empty()) throw FrameReadError(label + ": frame cannot be read from the camera");
+        if (!ok) throw FrameReadError(label + ": frame cannot be read from the camera");
         try {
             out = image_from_mat(m, label);
         } catch (const std::runtime_error& e) {
@@ -168,56 +160,25 @@ public:
 
     std::string describe() const override {
         return "camera " + dev_ + " (OpenCV " + backend_ + ", " + std::to_string(width_) + "x" +
-               std::to_string(height_) + (latest_ ? ", latest frame)" : ", every frame)");
+               std::to_string(height_) + (slot_ ? ", latest frame)" : ", every frame)");
     }
 
     bool live() const override { return true; }
     double capture_time() const override { return capture_time_; }
-    long dropped() const override {
-        std::lock_guard<std::mutex> lock(mu_);
-        return dropped_;
-    }
-
+    long dropped() const override { return slot_ ? slot_->dropped() : 0; }
     double fps() const override { return fps_ > 0 ? fps_ : 0; }
 
 private:
-    void read_loop() {
-        int failures = 0;
-        for (;;) {
-            cv::Mat m;
-            const bool ok = cap_.read(m) && !m.empty();
-            const double t = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-            std::lock_guard<std::mutex> lock(mu_);
-            if (stop_) return;
-            failures = ok ? 0 : failures + 1;
-            if (failures > 50) {  // the device is gone, not one bad frame
-                failed_ = true;
-                cv_.notify_all();
-                return;
-            }
-            if (fresh_) ++dropped_;
-            newest_ = std::move(m);
-            newest_bad_ = !ok;
-            newest_time_ = t;
-            fresh_ = true;
-            cv_.notify_all();
-        }
-    }
+    static constexpr int kMaxFailedReads = 50;  // in a row: the device is gone, not one bad frame
 
     std::string dev_, name_, backend_;
-    bool latest_;
     int width_ = 0, height_ = 0;
     double fps_ = 0;
     cv::VideoCapture cap_;
     long count_ = 0;
     double capture_time_ = NAN;
-    std::thread reader_;
-    mutable std::mutex mu_;
-    std::condition_variable cv_;
-    cv::Mat newest_;
-    bool fresh_ = false, newest_bad_ = false, failed_ = false, stop_ = false;
-    double newest_time_ = NAN;
-    long dropped_ = 0;
+    // Declared after cap_: destroyed first, so its thread stops before the capture closes.
+    std::unique_ptr<LatestFrameSlot<cv::Mat>> slot_;
 };
 
 }  // namespace
