@@ -18,8 +18,7 @@
 
 #include "tests/support/cli_runner.h"
 #include "tests/support/scratch_dir.h"
-#include "tests/support/stb_write.h"
-#include "tests/support/synthetic_frames.h"
+#include "tests/support/synthetic_sequence.h"
 #include "tests/support/test_support.h"
 #include "tracker/eval/box_metrics.h"
 #include "tracker/eval/dataset.h"
@@ -42,24 +41,17 @@ const ScratchDir scratch("eval_cli");
 // square and are annotated -1,-1,-1,-1. `skip_first_gt_line` leaves out frame 0's line, as in
 // RMOT files without a line for the first frame.
 void make_sequence(const std::string& dir, uint32_t seed, bool (*visible)(int), bool skip_first_gt_line = false) {
-    fs::create_directories(dir + "/img");
-    std::ofstream gt(dir + "/groundtruth_rect.txt");
-    uint32_t rng = seed;
-    std::vector<uint8_t> px(size_t(kW) * kH * 3);
-    for (int i = 0; i < kFrames; ++i) {
-        draw_noisy_gradient(px, kW, kH, 2, 1, &rng);
-        const bool vis = visible(i);
-        if (vis) draw_checker_square(px, kW, object_x(i), object_y(i), kSide, 4);
-        if (!(skip_first_gt_line && i == 0)) {
-            if (vis)
-                gt << object_x(i) << "," << object_y(i) << "," << kSide << "," << kSide << "\n";
-            else
-                gt << "-1,-1,-1,-1\n";
-        }
-        char name[64];
-        std::snprintf(name, sizeof name, "/img/%08d.png", i + 1);
-        REQUIRE(stbi_write_png((dir + name).c_str(), kW, kH, 3, px.data(), kW * 3) != 0);
-    }
+    SyntheticSequence seq;
+    seq.frames = kFrames;
+    seq.width = kW;
+    seq.height = kH;
+    seq.side = kSide;
+    seq.seed = seed;
+    seq.x = object_x;
+    seq.y = object_y;
+    seq.visible = visible;
+    seq.omit_first_gt_line = skip_first_gt_line;
+    write_trek_sequence(dir, seq);
 }
 
 bool always(int) { return true; }

@@ -20,8 +20,7 @@
 
 #include "tests/support/cli_runner.h"
 #include "tests/support/scratch_dir.h"
-#include "tests/support/stb_write.h"
-#include "tests/support/synthetic_frames.h"
+#include "tests/support/synthetic_sequence.h"
 #include "tests/support/test_support.h"
 #include "tracker/eval/eval_files.h"
 
@@ -41,18 +40,15 @@ std::string slurp(const std::string& path) {
 
 // A TREK-150-style sequence folder of `frames` frames with a visible target.
 void make_sequence(const std::string& dir, int frames, uint32_t seed) {
-    fs::create_directories(dir + "/img");
-    std::ofstream gt(dir + "/groundtruth_rect.txt");
-    uint32_t rng = seed;
-    std::vector<uint8_t> px(size_t(kW) * kH * 3);
-    for (int i = 0; i < frames; ++i) {
-        draw_noisy_gradient(px, kW, kH, 2, 1, &rng);
-        draw_checker_square(px, kW, 10 + i % 20, 12, 14, 4);
-        gt << 10 + i % 20 << ",12,14,14\n";
-        char name[64];
-        std::snprintf(name, sizeof name, "/img/%08d.png", i + 1);
-        REQUIRE(stbi_write_png((dir + name).c_str(), kW, kH, 3, px.data(), kW * 3) != 0);
-    }
+    SyntheticSequence seq;
+    seq.frames = frames;
+    seq.width = kW;
+    seq.height = kH;
+    seq.side = 14;
+    seq.seed = seed;
+    seq.x = [](int i) { return 10 + i % 20; };
+    seq.y = [](int) { return 12; };
+    write_trek_sequence(dir, seq);
 }
 
 std::string eval(const std::string& root, const std::string& out, const std::string& extra = "") {

@@ -20,8 +20,7 @@
 
 #include "tests/support/cli_runner.h"
 #include "tests/support/scratch_dir.h"
-#include "tests/support/stb_write.h"
-#include "tests/support/synthetic_frames.h"
+#include "tests/support/synthetic_sequence.h"
 #include "tests/support/test_support.h"
 #include "tracker/eval/run_fingerprint.h"
 
@@ -36,23 +35,16 @@ constexpr int kW = 96, kH = 72, kSide = 16;
 const ScratchDir scratch("eval_shards_cli");
 
 void make_sequence(const std::string& dir, uint32_t seed, int frames, bool (*visible)(int)) {
-    fs::create_directories(dir + "/img");
-    std::ofstream gt(dir + "/groundtruth_rect.txt");
-    uint32_t rng = seed;
-    std::vector<uint8_t> px(size_t(kW) * kH * 3);
-    for (int i = 0; i < frames; ++i) {
-        draw_noisy_gradient(px, kW, kH, 2, 1, &rng);
-        const int x = 20 + 2 * i % 50, y = 24 + (i % 4);
-        if (visible(i)) {
-            draw_checker_square(px, kW, x, y, kSide, 4);
-            gt << x << "," << y << "," << kSide << "," << kSide << "\n";
-        } else {
-            gt << "-1,-1,-1,-1\n";
-        }
-        char name[64];
-        std::snprintf(name, sizeof name, "/img/%08d.png", i + 1);
-        REQUIRE(stbi_write_png((dir + name).c_str(), kW, kH, 3, px.data(), kW * 3) != 0);
-    }
+    SyntheticSequence seq;
+    seq.frames = frames;
+    seq.width = kW;
+    seq.height = kH;
+    seq.side = kSide;
+    seq.seed = seed;
+    seq.x = [](int i) { return 20 + 2 * i % 50; };
+    seq.y = [](int i) { return 24 + (i % 4); };
+    seq.visible = visible;
+    write_trek_sequence(dir, seq);
 }
 
 bool always(int) { return true; }

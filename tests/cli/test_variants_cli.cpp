@@ -14,8 +14,7 @@
 
 #include "tests/support/cli_runner.h"
 #include "tests/support/scratch_dir.h"
-#include "tests/support/stb_write.h"
-#include "tests/support/synthetic_frames.h"
+#include "tests/support/synthetic_sequence.h"
 #include "tests/support/test_support.h"
 
 namespace fs = std::filesystem;
@@ -30,23 +29,16 @@ const ScratchDir scratch("variants_cli");
 std::string make_root() {
     const std::string root = scratch.path() + "/trek", dir = root + "/seqA";
     if (fs::exists(dir)) return root;
-    fs::create_directories(dir + "/img");
-    std::ofstream gt(dir + "/groundtruth_rect.txt");
-    uint32_t rng = 5;
-    std::vector<uint8_t> px(size_t(kW) * kH * 3);
-    for (int i = 0; i < kFrames; ++i) {
-        draw_noisy_gradient(px, kW, kH, 2, 1, &rng);
-        const bool vis = i < 4 || i > 6;
-        if (vis) {
-            draw_checker_square(px, kW, 20 + 3 * i, 24, kSide, 4);
-            gt << 20 + 3 * i << ",24," << kSide << "," << kSide << "\n";
-        } else {
-            gt << "-1,-1,-1,-1\n";
-        }
-        char name[64];
-        std::snprintf(name, sizeof name, "/img/%08d.png", i + 1);
-        REQUIRE(stbi_write_png((dir + name).c_str(), kW, kH, 3, px.data(), kW * 3) != 0);
-    }
+    SyntheticSequence seq;
+    seq.frames = kFrames;
+    seq.width = kW;
+    seq.height = kH;
+    seq.side = kSide;
+    seq.seed = 5;
+    seq.x = [](int i) { return 20 + 3 * i; };
+    seq.y = [](int) { return 24; };
+    seq.visible = [](int i) { return i < 4 || i > 6; };
+    write_trek_sequence(dir, seq);
     return root;
 }
 

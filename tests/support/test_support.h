@@ -2,7 +2,7 @@
 // and the tiny model, reading and writing whole files, small comparisons. The other files here
 // hold one concept each: kernel_checks.h (ISAs, seeded inputs, error measures), cli_runner.h
 // (running the binary), scratch_dir.h, stb_write.h, weights_bytes.h (.exot bytes), clip_a.h
-// (the fixtures' sequence), synthetic_frames.h, position_encoding_reference.h.
+// (the fixtures' sequence), synthetic_frames.h, synthetic_sequence.h (TREK-150 folders), position_encoding_reference.h.
 #pragma once
 
 #include <cstdint>
