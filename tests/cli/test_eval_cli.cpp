@@ -75,13 +75,6 @@ std::string rmot_root() {
     return root;
 }
 
-std::string slurp(const std::string& path) {
-    std::ifstream f(path);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-}
-
 // The number after the first `"key": ` at or after `from` in `json` (NaN for null / missing).
 double json_value(const std::string& json, const std::string& key, size_t from = 0) {
     const size_t p = json.find("\"" + key + "\": ", from);
@@ -146,7 +139,7 @@ TEST_CASE("eval writes toolkit-format results and a JSON summary that matches th
     }
     // The scores file: a settings header, a column header, then one line per frame.
     {
-        const std::string s = slurp(out1 + "/seqB_scores.txt");
+        const std::string s = read_text(out1 + "/seqB_scores.txt");
         CHECK(contains(s, "# exot eval: odin_epsilon=0.0025 exit_window=20 exit_threshold=0.55 exit_hold=0 odin=1 "
                           "exit_frames_on=1 exit_frames_off=1 hold_threshold=exit_threshold weights=" + exot::weights_fingerprint(tiny_weights_path()) + " init_frame=0\n"
                           "# conf,score,score_perturbed,score_avg,exit\n"));
@@ -154,7 +147,7 @@ TEST_CASE("eval writes toolkit-format results and a JSON summary that matches th
 
     // The JSON: every key, fractions in 0..1, and the same numbers as recomputed here from the
     // files the run wrote.
-    const std::string j1 = slurp(json1);
+    const std::string j1 = read_text(json1);
     for (const char* k : {"overall", "sequences", "auc", "op50", "op75", "precision", "norm_precision", "auroc", "fpr",
                           "ss", "nps", "gsr", "tpr_at_phi", "fpr_at_phi", "stark", "success_curve"})
         CHECK_MESSAGE(contains(j1, std::string("\"") + k + "\""), k);
@@ -191,11 +184,11 @@ TEST_CASE("eval writes toolkit-format results and a JSON summary that matches th
     rc = run_exot(eval_base() + " --out " + quoted(out2) + " --jobs 2 --threads 2 --json " + quoted(json2), &log);
     REQUIRE(rc == 0);
     CHECK(contains(log, "(2 jobs)"));
-    const std::string j2 = slurp(json2);
+    const std::string j2 = read_text(json2);
     CHECK(without_timing(j1) == without_timing(j2));
     for (const char* f : {"seqA.txt", "seqB.txt", "seqA_scores.txt", "seqB_scores.txt"})
-        CHECK_MESSAGE(slurp(out1 + "/" + f) == slurp(out2 + "/" + f), f);
-    CHECK(slurp(out1 + "/summary.txt").substr(0, 200) == slurp(out2 + "/summary.txt").substr(0, 200));
+        CHECK_MESSAGE(read_text(out1 + "/" + f) == read_text(out2 + "/" + f), f);
+    CHECK(read_text(out1 + "/summary.txt").substr(0, 200) == read_text(out2 + "/summary.txt").substr(0, 200));
 
     // --resume keeps complete results (no tracking) and re-runs a sequence whose files are partial.
     std::ofstream(out2 + "/seqB_scores.txt", std::ios::trunc) << "# truncated\n0.5,0,0,0,0\n";
@@ -205,7 +198,7 @@ TEST_CASE("eval writes toolkit-format results and a JSON summary that matches th
     REQUIRE(rc == 0);
     CHECK(contains(log, "tracked 1 sequences"));
     CHECK(contains(log, "1 reused (--resume)"));
-    CHECK(without_timing(j1) == without_timing(slurp(json3)));
+    CHECK(without_timing(j1) == without_timing(read_text(json3)));
 }
 
 TEST_CASE("eval --upstream-compatible counts absent frames as P_norm hits; --sequences selects") {
@@ -220,7 +213,7 @@ TEST_CASE("eval --upstream-compatible counts absent frames as P_norm hits; --seq
     CHECK(contains(log, "upstream-compatible computations"));
     CHECK_FALSE(fs::exists(out + "/seqA.txt"));
     CHECK_FALSE(fs::exists(out + "/plots"));
-    const std::string j = slurp(json);
+    const std::string j = read_text(json);
     CHECK(contains(j, "\"mode\": \"upstream-compatible\""));
     const exot::Sequence s = exot::read_sequence(trek_root() + "/seqB");
     const exot::SequenceRun r = exot::read_sequence_run(out, "seqB", s.size());
@@ -245,7 +238,7 @@ TEST_CASE("eval --dataset rmot evaluates the auto and human splits") {
     CHECK(contains(log, "all splits together:"));
     CHECK(exot_test::file_exists(out + "/auto/robot1.txt"));
     CHECK(exot_test::file_exists(out + "/human/person1_scores.txt"));
-    const std::string j = slurp(json);
+    const std::string j = read_text(json);
     CHECK(contains(j, "\"splits\": {"));
     CHECK(contains(j, "\"auto\": {"));
     CHECK(contains(j, "\"human\": {"));
@@ -253,7 +246,7 @@ TEST_CASE("eval --dataset rmot evaluates the auto and human splits") {
     CHECK(contains(j, "\"auto/robot1\": {"));  // the combined list names the split
     // robot1's ground truth has no line for frame 0, which gets the first line's box (frame 1's,
     // (23, 25)) as upstream's loader does; the tracker starts from it.
-    CHECK(slurp(out + "/auto/robot1.txt").substr(0, 32) == "23.0000,25.0000,16.0000,16.0000\n");
+    CHECK(read_text(out + "/auto/robot1.txt").substr(0, 32) == "23.0000,25.0000,16.0000,16.0000\n");
 
     // One split alone, by its folder.
     rc = run_exot("eval --weights " + quoted(tiny_weights_path()) + " --dataset rmot --root " +
@@ -261,7 +254,7 @@ TEST_CASE("eval --dataset rmot evaluates the auto and human splits") {
                   &log);
     REQUIRE(rc == 0);
     CHECK(exot_test::file_exists(out + "/only/robot1.txt"));
-    CHECK(slurp(out + "/only/robot1.txt") == slurp(out + "/auto/robot1.txt"));
+    CHECK(read_text(out + "/only/robot1.txt") == read_text(out + "/auto/robot1.txt"));
 }
 
 // (Each start of the binary costs about a second on a loaded machine, so only a few.)

@@ -33,11 +33,6 @@ const ScratchDir scratch("eval_faults");
 constexpr int kW = 64, kH = 48;
 
 
-std::string slurp(const std::string& path) {
-    std::ifstream f(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(f), {});
-}
-
 // A TREK-150-style sequence folder of `frames` frames with a visible target.
 void make_sequence(const std::string& dir, int frames, uint32_t seed) {
     SyntheticSequence seq;
@@ -93,7 +88,7 @@ TEST_CASE("a planted .part symlink is never written through; --progress-file on 
         fs::create_symlink(victim, p);
     std::string msg;
     CHECK(run_exot(eval(root, out), &msg) == 0);
-    CHECK(slurp(victim) == "keep me\n");
+    CHECK(read_text(victim) == "keep me\n");
     CHECK(fs::is_regular_file(out + "/a.txt"));
 
     // A device of our own, as /dev/full: a faulty build must not replace the machine's.

@@ -64,13 +64,6 @@ std::string root() {
     return r;
 }
 
-std::string slurp(const std::string& path) {
-    std::ifstream f(path);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-}
-
 // Text without the lines holding `word` (the measured speed, which no two runs share).
 std::string without(const std::string& text, const std::string& word) {
     std::stringstream in(text);
@@ -126,13 +119,13 @@ TEST_CASE("three shards and --merge give the single run's results and summary") 
     }
     CHECK(seen.size() == 4);
     // Balanced by frames (20, 12, 10, 6): seqC alone, seqB, seqA + seqD.
-    for (const char* s : kSequences) CHECK_MESSAGE(slurp(single + "/" + s + "_scores.txt") ==
-                                                       slurp(out + "/" + s + "_scores.txt"), s);
+    for (const char* s : kSequences) CHECK_MESSAGE(read_text(single + "/" + s + "_scores.txt") ==
+                                                       read_text(out + "/" + s + "_scores.txt"), s);
     std::string log;
     REQUIRE(run_exot(merge_args(out) + " --json " + quoted(out + ".json"), &log) == 0);
     CHECK(contains(log, "merged 4 sequences made with odin_epsilon=0.0025"));
-    CHECK(without(slurp(single + "/summary.txt"), "speed:") == without(slurp(out + "/summary.txt"), "speed:"));
-    CHECK(without(slurp(single + ".json"), "\"fps\"") == without(slurp(out + ".json"), "\"fps\""));
+    CHECK(without(read_text(single + "/summary.txt"), "speed:") == without(read_text(out + "/summary.txt"), "speed:"));
+    CHECK(without(read_text(single + ".json"), "\"fps\"") == without(read_text(out + ".json"), "\"fps\""));
 }
 
 TEST_CASE("the shard of each sequence depends only on names and lengths") {
@@ -165,7 +158,7 @@ TEST_CASE("--merge of one run's files spread over folders is byte-identical to t
     copy_result(single, out, "seqD");  // also in OUT: the same fingerprint, so allowed
     std::string log;
     REQUIRE(run_exot(merge_args(out) + " " + quoted(x) + " " + quoted(y), &log) == 0);
-    CHECK(slurp(out + "/summary.txt") == slurp(single + "/summary.txt"));
+    CHECK(read_text(out + "/summary.txt") == read_text(single + "/summary.txt"));
     for (const char* s : kSequences) CHECK(file_exists(out + "/" + s + "_scores.txt"));  // copied into OUT
 }
 
@@ -182,7 +175,7 @@ TEST_CASE("--merge refuses missing sequences and results made with other setting
     // A result cut short counts as missing.
     copy_result(single, partial, "seqB");
     {
-        std::string s = slurp(partial + "/seqB_scores.txt");
+        std::string s = read_text(partial + "/seqB_scores.txt");
         write_text(partial + "/seqB_scores.txt", s.substr(0, s.size() / 2));
     }
     CHECK(run_exot(merge_args(partial), &log) == 1);
@@ -242,8 +235,8 @@ TEST_CASE("--resume recomputes results made with other settings or weights, and 
     CHECK(contains(log, "tracked 2 sequences"));
     REQUIRE(run_exot(eval_args() + sel + changed + " --out " + quoted(fresh) + " --json " + quoted(fresh + ".json"),
                      &log) == 0);
-    CHECK(without(slurp(out + ".json"), "\"fps\"") == without(slurp(fresh + ".json"), "\"fps\""));
-    CHECK(slurp(out + "/seqB_scores.txt") == slurp(fresh + "/seqB_scores.txt"));
+    CHECK(without(read_text(out + ".json"), "\"fps\"") == without(read_text(fresh + ".json"), "\"fps\""));
+    CHECK(read_text(out + "/seqB_scores.txt") == read_text(fresh + "/seqB_scores.txt"));
     // Other weights: tracked again.
     const std::string demo_model = std::string(EXOT_SOURCE_DIR) + "/models/exot-s.exot";
     REQUIRE(run_exot("eval --weights " + quoted(demo_model) + " --dataset trek150 --root " + quoted(root()) +
@@ -252,7 +245,7 @@ TEST_CASE("--resume recomputes results made with other settings or weights, and 
     CHECK(contains(log, "seqB: weights " + exot::weights_fingerprint(tiny_weights_path()) + " -> "));
     CHECK(contains(log, "tracked 1 sequences"));
     // A result without a fingerprint (an older file) is tracked again too.
-    std::string s = slurp(fresh + "/seqB_scores.txt");
+    std::string s = read_text(fresh + "/seqB_scores.txt");
     s = "# exot eval: odin_epsilon=0 exit_window=20 exit_threshold=5 init_frame=0" + s.substr(s.find('\n'));
     write_text(fresh + "/seqB_scores.txt", s);
     REQUIRE(run_exot(eval_args() + " --sequences seqB" + changed + " --out " + quoted(fresh) + " --resume", &log) == 0);
@@ -268,21 +261,21 @@ TEST_CASE("--sweep writes one evaluation per setting and a table across them") {
                      &log) == 0);
     const char* settings[] = {"exit_threshold=0.5,exit_window=1", "exit_threshold=0.5,exit_window=3",
                               "exit_threshold=0.6,exit_window=1", "exit_threshold=0.6,exit_window=3"};
-    const std::string table = slurp(out + "/sweep.txt");
+    const std::string table = read_text(out + "/sweep.txt");
     CHECK(contains(table, "sweep over 4 settings"));
     for (const char* s : settings) {
         CHECK_MESSAGE(file_exists(out + "/" + s + "/summary.txt"), s);
         CHECK_MESSAGE(contains(table, std::string(s) + " "), s);
-        CHECK(contains(slurp(out + ".json"), "\"" + std::string(s) + "\": {"));
+        CHECK(contains(read_text(out + ".json"), "\"" + std::string(s) + "\": {"));
     }
-    CHECK(contains(slurp(out + "/exit_threshold=0.6,exit_window=3/seqB_scores.txt"),
+    CHECK(contains(read_text(out + "/exit_threshold=0.6,exit_window=3/seqB_scores.txt"),
                    "exit_window=3 exit_threshold=0.6 exit_hold=0"));
     // One setting's row equals an evaluation with those options alone.
     const std::string alone = scratch.fresh("sweep_alone");
     REQUIRE(run_exot(eval_args() + " --sequences seqB --out " + quoted(alone) + " --exit-threshold 0.6 --exit-window 3",
                      &log) == 0);
-    CHECK(without(slurp(alone + "/summary.txt"), "speed:") ==
-          without(slurp(out + "/exit_threshold=0.6,exit_window=3/summary.txt"), "speed:"));
+    CHECK(without(read_text(alone + "/summary.txt"), "speed:") ==
+          without(read_text(out + "/exit_threshold=0.6,exit_window=3/summary.txt"), "speed:"));
     CHECK(run_exot(eval_args() + " --out " + quoted(out) + " --sweep phi=1,2", &log) == 2);
     CHECK(contains(log, "unknown setting 'phi'"));
     CHECK(run_exot(eval_args() + " --out " + quoted(out) + " --sweep exit_window=0.5", &log) == 2);
@@ -290,7 +283,7 @@ TEST_CASE("--sweep writes one evaluation per setting and a table across them") {
 
 TEST_CASE("a sequence with every frame absent and one without absent frames are reported, not fatal") {
     const std::string single = single_run();
-    const std::string s = slurp(single + "/summary.txt");
+    const std::string s = read_text(single + "/summary.txt");
     // seqD: never tracked (no visible box to start from): its box and exit metrics are n/a and
     // it is left out of the averages; seqA has no absent frame: its exit metrics are n/a.
     CHECK(contains(s, "4 sequences, 48 frames"));
@@ -300,6 +293,6 @@ TEST_CASE("a sequence with every frame absent and one without absent frames are 
         if (l.rfind("seqD ", 0) == 0) CHECK_MESSAGE(contains(l, "n/a"), l);
         if (l.rfind("seqA ", 0) == 0) CHECK_MESSAGE(contains(l, "n/a"), l);
     }
-    const std::string d = slurp(single + "/seqD_scores.txt");
+    const std::string d = read_text(single + "/seqD_scores.txt");
     CHECK(contains(d, "init_frame=6"));
 }

@@ -32,11 +32,6 @@ std::string track(const std::string& weights, const std::string& args) {
     return "track --weights " + quoted(weights) + " --threads 1 --quiet " + args;
 }
 
-std::string slurp(const std::string& path) {
-    std::ifstream f(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(f), {});
-}
-
 // A private copy of the tiny model (tests below overwrite it).
 std::string weights_copy(const std::string& name) {
     const std::string p = scratch.path() + "/" + name;
@@ -94,7 +89,7 @@ TEST_CASE("replacing and truncating the weights file while track runs changes no
     REQUIRE(run("{ " + quoted(exot_bin()) + " " + track(ref_weights, "--frames " + quoted(clip) + " --jsonl") + " >" +
                     quoted(ref_file) + " 2>/dev/null; }",
                 &msg) == 0);
-    const std::string ref = slurp(ref_file);
+    const std::string ref = read_text(ref_file);
 
     const std::string w = weights_copy("replaced.exot");
     const std::string cmd = quoted(exot_bin()) + " " + track(w, "--frames " + quoted(clip) + " --jsonl") + " 2>/dev/null";
@@ -122,7 +117,7 @@ TEST_CASE("replacing and truncating the weights file while track runs changes no
 
 TEST_CASE("an output that is an input is refused before anything is written") {
     const std::string w = weights_copy("inout.exot");
-    const std::string before = slurp(w);
+    const std::string before = read_text(w);
     std::string out;
     CHECK(run_exot(track(w, "--frames " + quoted(demo_clip_dir()) + " --out " + quoted(w)), &out) == 2);
     CHECK(contains(out, "--out " + w + " is also the input --weights"));
@@ -146,9 +141,9 @@ TEST_CASE("an output that is an input is refused before anything is written") {
                                quoted(res)),
                    &out) == 2);
     CHECK(contains(out, "are the same path"));
-    CHECK(slurp(w) == before);
+    CHECK(read_text(w) == before);
     CHECK(run_exot("bench --weights " + quoted(w) + " --frames-count 1 --no-baseline --json " + quoted(w), &out) == 2);
-    CHECK(slurp(w) == before);
+    CHECK(read_text(w) == before);
 }
 
 TEST_CASE("text inputs: a device, a FIFO with no writer or a huge file give a clear error at once") {
@@ -227,7 +222,7 @@ TEST_CASE("a full disk: the write error names the file, the exit is non-zero, no
     const int rc2 = run_exot(track(tiny_weights_path(), "--frames " + quoted(long_clip(400)) + " --out " +
                                                             quoted(mnt + "/results.tsv")),
                              &out);
-    const std::string kept = slurp(mnt + "/results.tsv");
+    const std::string kept = read_text(mnt + "/results.tsv");
     const std::vector<std::string> parts = part_files(mnt);
     std::string umount_msg;
     run("umount " + quoted(mnt), &umount_msg);
@@ -248,19 +243,19 @@ TEST_CASE("a failed start leaves an existing results.tsv as it was") {
     std::string out;
     CHECK(run_exot(track(tiny_weights_path(), "--frames " + quoted(dir + "/frames") + " --out " + quoted(res)), &out) ==
           1);
-    CHECK(slurp(res) == "frame\tx\n0\t1\n");
+    CHECK(read_text(res) == "frame\tx\n0\t1\n");
     CHECK(part_files(dir).empty());
     // --visualize into a folder that cannot be made: also after --out was opened.
     std::ofstream(dir + "/blocker") << "a file";
     CHECK(run_exot(track(tiny_weights_path(), "--frames " + quoted(demo_clip_dir()) + " --out " + quoted(res) +
                                                   " --visualize " + quoted(dir + "/blocker/vis")),
                    &out) != 0);
-    CHECK(slurp(res) == "frame\tx\n0\t1\n");
+    CHECK(read_text(res) == "frame\tx\n0\t1\n");
     CHECK(part_files(dir).empty());
     // A run that works replaces it with the complete table.
     CHECK(run_exot(track(tiny_weights_path(), "--frames " + quoted(demo_clip_dir()) + " --out " + quoted(res)), &out) ==
           0);
-    const std::string table = slurp(res);
+    const std::string table = read_text(res);
     CHECK(std::count(table.begin(), table.end(), '\n') == 41);
 }
 
@@ -274,7 +269,7 @@ TEST_CASE("a planted symlink where a temporary could be is never followed") {
     std::string out;
     CHECK(run_exot(track(tiny_weights_path(), "--frames " + quoted(demo_clip_dir()) + " --out " + quoted(res)), &out) ==
           0);
-    CHECK(slurp(victim) == "keep me\n");
+    CHECK(read_text(victim) == "keep me\n");
     CHECK(fs::is_symlink(res + ".part"));
     // A symlink at the output name itself is refused, not written through or replaced.
     fs::remove(res);
@@ -282,12 +277,12 @@ TEST_CASE("a planted symlink where a temporary could be is never followed") {
     CHECK(run_exot(track(tiny_weights_path(), "--frames " + quoted(demo_clip_dir()) + " --out " + quoted(res)), &out) ==
           1);
     CHECK(contains(out, res + ": refusing to replace a symbolic link"));
-    CHECK(slurp(victim) == "keep me\n");
+    CHECK(read_text(victim) == "keep me\n");
 }
 
 TEST_CASE("calibrate --out onto its weights or a device is refused before the passes") {
     const std::string w = weights_copy("calibrate_in.exot");
-    const std::string before = slurp(w);
+    const std::string before = read_text(w);
     std::string out;
     CHECK(run_exot("calibrate --weights " + quoted(w) + " --data " + quoted(demo_clip_dir()) + " --out " + quoted(w),
                    &out) == 2);
@@ -300,5 +295,5 @@ TEST_CASE("calibrate --out onto its weights or a device is refused before the pa
         CHECK(contains(out, dev + ": refusing to replace a device"));
         CHECK(is_char_device(dev.c_str()));
     }
-    CHECK(slurp(w) == before);
+    CHECK(read_text(w) == before);
 }

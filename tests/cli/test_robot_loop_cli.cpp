@@ -29,13 +29,6 @@ std::string track_cmd(const std::string& args) {
     return quoted(exot_bin()) + " track --weights " + quoted(tiny_weights_path()) + " --threads 1 --quiet " + args;
 }
 
-std::string read_text(const std::string& path) {
-    std::ifstream f(path);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-}
-
 std::vector<std::string> lines_of(const std::string& s) {
     std::vector<std::string> v;
     std::istringstream in(s);

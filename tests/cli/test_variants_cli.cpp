@@ -42,13 +42,6 @@ std::string make_root() {
     return root;
 }
 
-std::string slurp(const std::string& path) {
-    std::ifstream f(path);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-}
-
 }  // namespace
 
 TEST_CASE("every OOD-head variant: info names it, calibrate and eval run with finite scores") {
@@ -77,7 +70,7 @@ TEST_CASE("every OOD-head variant: info names it, calibrate and eval run with fi
                               " --epsilons 0.0025,0.01 --out " + quoted(opts),
                           &out);
         CHECK_MESSAGE(rc == 0, out);
-        CHECK(contains(slurp(opts), "odin_epsilon"));
+        CHECK(contains(read_text(opts), "odin_epsilon"));
 
         const std::string eval_out = scratch.path() + "/" + v.file + "_eval", json = eval_out + ".json";
         rc = run_exot("eval --weights " + quoted(w) + " --dataset trek150 --root " + quoted(root) + " --out " +
@@ -86,7 +79,7 @@ TEST_CASE("every OOD-head variant: info names it, calibrate and eval run with fi
         CHECK_MESSAGE(rc == 0, out);
         // After the settings and header lines one row per frame; the initialisation frame has no
         // score (nan), every tracked frame a finite one.
-        std::istringstream scores(slurp(eval_out + "/seqA_scores.txt"));
+        std::istringstream scores(read_text(eval_out + "/seqA_scores.txt"));
         std::vector<std::string> rows;
         for (std::string l; std::getline(scores, l);)
             if (!l.empty() && l[0] != '#') rows.push_back(l);
@@ -96,6 +89,6 @@ TEST_CASE("every OOD-head variant: info names it, calibrate and eval run with fi
             CHECK(!contains(rows[i], "nan"));
             CHECK(!contains(rows[i], "inf"));
         }
-        CHECK(contains(slurp(json), "\"seqA\""));
+        CHECK(contains(read_text(json), "\"seqA\""));
     }
 }

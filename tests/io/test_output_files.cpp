@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "tests/support/scratch_dir.h"
+#include "tests/support/test_support.h"
 #include "tracker/io/atomic_file.h"
 #include "tracker/io/frame_time_median.h"
 #include "tracker/io/output_paths.h"
@@ -27,15 +28,11 @@
 
 namespace fs = std::filesystem;
 using namespace exot;
+using exot_test::read_text;
 
 namespace {
 
 const exot_test::ScratchDir scratch("output_files");
-
-std::string slurp(const std::string& path) {
-    std::ifstream f(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(f), {});
-}
 
 size_t entries(const std::string& dir) {
     return static_cast<size_t>(std::distance(fs::directory_iterator(dir), fs::directory_iterator()));
@@ -50,17 +47,17 @@ TEST_CASE("AtomicFile: the target appears only on commit, complete; an abandoned
     {
         AtomicFile f(p);
         f.write("new ");
-        CHECK(slurp(p) == "old\n");  // not touched while writing
+        CHECK(read_text(p) == "old\n");  // not touched while writing
         f.write("text\n");
         f.commit();
     }
-    CHECK(slurp(p) == "new text\n");
+    CHECK(read_text(p) == "new text\n");
     CHECK(entries(dir) == 1);
     {
         AtomicFile f(p);
         f.write("never committed");
     }
-    CHECK(slurp(p) == "new text\n");
+    CHECK(read_text(p) == "new text\n");
     CHECK(entries(dir) == 1);  // the temporary is gone
     // Permissions as a plain create would give (not mkstemp's 0600).
     const mode_t mask = ::umask(022);
@@ -92,7 +89,7 @@ TEST_CASE("AtomicFile: devices, folders, symlinks and FIFOs are never replaced")
     f.write("x");
     fs::create_directory(late);
     CHECK_THROWS_WITH_AS(f.commit(), doctest::Contains("refusing to replace a folder"), std::runtime_error);
-    CHECK(slurp(victim) == "keep");
+    CHECK(read_text(victim) == "keep");
     CHECK(entries(dir) == 4);  // victim, link, fifo, late: no temporaries left
 }
 

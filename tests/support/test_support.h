@@ -38,6 +38,8 @@ constexpr exot::Box kDemoClipInit{32, 102, 56, 56};
 std::vector<float> read_f32(const std::string& path);
 std::vector<uint8_t> read_bytes(const std::string& path);
 void write_bytes(const std::string& path, const std::vector<uint8_t>& data);
+// The whole file as bytes in a string; "" when it cannot be opened (tests then compare and fail).
+std::string read_text(const std::string& path);
 // Writes `text` to path (replacing it); REQUIREs that it was written.
 void write_text(const std::string& path, const std::string& text);
 bool file_exists(const std::string& path);
