@@ -80,14 +80,15 @@ EvalReport write_eval_report(const std::vector<SequenceJob>& jobs, const std::st
         }
         report.splits.push_back(summarize(j.split->name, std::move(evals)));
         const EvalSummary& s = report.splits.back();
-        const std::string text = format_sequence_table(s) + "\n" + format_summary(s, upstream);
+        const std::string text = format_sequence_table(s) + "\n" + format_summary(s, upstream) + "\n" + format_event_report(s);
         write_text_file(j.out + "/summary.txt", text);
         if (plots) write_overall_success_plot(j.out, s);
         report.text += (report.text.empty() ? "" : "\n") + text;
     }
     report.overall = report.splits.size() == 1 ? report.splits[0] : summarize("", everything);
     if (report.splits.size() > 1) {
-        const std::string text = "all splits together:\n" + format_summary(report.overall, upstream);
+        const std::string text = "all splits together:\n" + format_summary(report.overall, upstream) + "\n" +
+                                 format_event_report(report.overall);
         write_text_file(out + "/summary.txt", text);
         report.text += "\n" + text;
     }

@@ -116,6 +116,7 @@ std::string json_summary_body(const EvalSummary& s, const std::string& ind) {
     o += json_metrics(s.box, s.stark_box, s.trek, s.exot, s.stark, ind + "  ");
     o += ind + "  \"sequences\": " + std::to_string(s.sequences.size()) + ",\n";
     o += ind + "  \"exit_sequences\": " + std::to_string(s.exit_sequences) + ",\n";
+    o += ind + "  \"events\": " + event_summary_json(s.events, ind + "    ") + ",\n";
     o += ind + "  \"fps\": " + summary_number(s.fps()) + "\n";
     o += ind + "},\n" + ind + "\"sequences\": {";
     for (size_t i = 0; i < s.sequences.size(); ++i) {
@@ -123,6 +124,7 @@ std::string json_summary_body(const EvalSummary& s, const std::string& ind) {
         o += (i ? ",\n" : "\n") + ind + "  " + json_string(q.name) + ": {\n";
         o += json_metrics(q.box, q.stark_box, q.trek, q.exot, q.stark, ind + "    ");
         o += ind + "    \"exit_threshold\": " + summary_number(q.exit_threshold) + ",\n";
+        o += ind + "    \"events\": " + sequence_events_json(q.events, ind + "      ") + ",\n";
         o += ind + "    \"fps\": " + summary_number(q.seconds > 0 ? static_cast<double>(q.tracked) / q.seconds : NAN) +
              "\n" + ind + "  }";
     }
@@ -164,6 +166,13 @@ SequenceEval evaluate_sequence(const Sequence& seq, const SequenceRun& run, BoxM
     }
     e.exot = exit_rates(odin, present, exot_keeps, mode);
     e.stark = exit_rates(conf, present, stark_keeps, mode);
+    std::vector<bool> truth(seq.size());
+    std::vector<int> flag(seq.size(), -1);  // frames up to the initialisation frame are not judged
+    for (size_t i = 0; i < seq.size(); ++i) {
+        truth[i] = seq.present(i);
+        if (i > run.init_frame) flag[i] = run.exit[i];
+    }
+    e.events = exit_events(truth, flag);
     return e;
 }
 
@@ -190,6 +199,9 @@ EvalSummary summarize(const std::string& name, std::vector<SequenceEval> sequenc
     s.stark_box = average_box_metrics(stark_boxes);
     s.trek = average_trek150_scores(trek);
     s.exit_sequences = exot.size();
+    std::vector<const SequenceEvents*> events;
+    for (const SequenceEval& q : s.sequences) events.push_back(&q.events);
+    s.events = summarize_events(events);
     s.exot = mean_rates(exot);
     s.stark = mean_rates(stark);
     size_t absent = 0, present = 0;
@@ -262,6 +274,13 @@ std::string format_sequence_table(const EvalSummary& s) {
         o += buf;
     }
     return o;
+}
+
+std::string format_event_report(const EvalSummary& s) {
+    std::vector<std::string> names;
+    std::vector<const SequenceEvents*> events;
+    for (const SequenceEval& q : s.sequences) names.push_back(q.name), events.push_back(&q.events);
+    return format_events(names, events, s.events);
 }
 
 std::string eval_json(const std::string& dataset, bool upstream, const EvalSummary& all,

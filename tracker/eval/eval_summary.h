@@ -29,6 +29,7 @@
 #include "tracker/eval/box_metrics.h"
 #include "tracker/eval/dataset.h"
 #include "tracker/eval/eval_files.h"
+#include "tracker/eval/exit_events.h"
 
 namespace exot {
 
@@ -52,6 +53,7 @@ struct SequenceEval {
     BoxMetrics stark_box;  // = box, but over every frame in upstream mode
     Trek150Scores trek;
     ExitRates exot, stark;
+    SequenceEvents events;  // EXOT's exit flag event by event (tracker/eval/exit_events.h)
 };
 
 // Throws std::runtime_error naming the sequence when `run` does not match it.
@@ -65,6 +67,7 @@ struct EvalSummary {
     Trek150Scores trek;         // average_trek150_scores
     ExitRates exot, stark;      // means over `exit_sequences`; present / absent are totals
     size_t exit_sequences = 0;  // sequences with absent and present tracked frames
+    EventSummary events;        // the events of every sequence pooled
     size_t frames = 0, tracked = 0;
     double seconds = 0;
     double fps() const { return seconds > 0 ? static_cast<double>(tracked) / seconds : NAN; }
@@ -78,6 +81,9 @@ EvalSummary summarize(const std::string& name, std::vector<SequenceEval> sequenc
 std::string format_summary(const EvalSummary& s, bool upstream);
 // One line per sequence.
 std::string format_sequence_table(const EvalSummary& s);
+// The event report: per sequence its absences and false exits, then the pooled summary and the
+// event targets as PASS/FAIL lines.
+std::string format_event_report(const EvalSummary& s);
 
 // The JSON summary: {"dataset", "mode", "overall": {...}, "sequences": {name: {...}},
 // "splits": {split: {"overall", "sequences"}}} (splits only when there are several). Metric
@@ -85,6 +91,8 @@ std::string format_sequence_table(const EvalSummary& s);
 // fpr_at_phi, "stark": {auroc, fpr, tpr_at_decision, fpr_at_decision, auc, op75,
 // norm_precision (its box columns)}, as fractions; NaN is
 // null; also the curves (success_curve, precision_curve, norm_precision_curve, gsr_curve).
+// "events": per sequence {absences: [{first, last, frames, detected, delay}], false_exits:
+// [{first, last, frames}], in_view_stretches}, overall the EventSummary with its "targets".
 std::string eval_json(const std::string& dataset, bool upstream, const EvalSummary& all,
                       const std::vector<EvalSummary>& splits);
 
