@@ -12,6 +12,7 @@
 #include "tracker/cli/tracker_options.h"
 #include "tracker/eval/dataset.h"
 #include "tracker/eval/epsilon_search.h"
+#include "tracker/eval/exit_rule_replay.h"
 #include "tracker/io/atomic_file.h"
 #include "tracker/io/options_file.h"
 #include "tracker/io/output_paths.h"
@@ -21,28 +22,37 @@ namespace {
 
 const char* kCalibrateUsage =
     "usage: exot calibrate --weights W.exot --data DIR [--data DIR ...] [--epsilons E1,E2,...] [--halve]\n"
-    "                      [--exit-window W] [--exit-hold 0|1] [--target-tpr F] [--out options.txt] [--threads N]\n"
+    "                      [--exit-window W] [--exit-hold 0|1] [--exit-frames-on N] [--exit-frames-off N]\n"
+    "                      [--rounds N] [--target-tpr F] [--out options.txt] [--threads N]\n"
     "\n"
     "Each DIR is a sequence folder (frames in DIR/img/ or DIR itself, one x,y,w,h line per frame in\n"
     "groundtruth_rect.txt or groundtruth.txt; w or h <= 0, -1,-1,-1,-1 or NaN = target absent) or a\n"
     "TREK-150 root holding such folders (one level of grouping allowed). Every sequence is tracked from\n"
     "its first visible ground-truth box, with the tracker settings track and eval use: the weights\n"
-    "file's exit_hold (the hold of the search state on frames scored below its exit_threshold)\n"
-    "unless --exit-hold 0|1 overrides it. The options file records exit_hold and, with the hold on,\n"
-    "hold_threshold = the threshold the hold compared with, so track and eval see the same frames.\n"
+    "file's exit_hold (the hold of the search state on frames scored below a threshold) unless\n"
+    "--exit-hold 0|1 overrides it.\n"
     "\n"
     "1. epsilon: for each value of --epsilons (default 0.0025,0.005,0.01,0.02,0.04,0.08) the mean of\n"
     "   S(x_hat) over the visible frames of each sequence, averaged over sequences; epsilon* = the\n"
-    "   value with the highest mean (ODIN's rule; upstream's 'min of -max f'' is the same argmax).\n"
+    "   value with the highest mean (ODIN's rule; upstream's 'min of -max f'' is the same argmax),\n"
+    "   tracked with the hold at the weights file's exit_threshold.\n"
     "   Default: epsilon* is used as found. --halve divides it by 2 as upstream's run_epsilon does,\n"
     "   a heuristic of theirs that leaves the picked value untested; use it to reproduce upstream.\n"
-    "2. phi: with epsilon*, the largest threshold that keeps >= 95% (--target-tpr) of the visible frames' moving\n"
-    "   average of S(x_hat) (window --exit-window, default the weights file's) at or above it, so\n"
-    "   the tracker (exit = average < phi) stays on the target in 95% of visible frames.\n"
+    "2. phi: with epsilon*, the largest threshold at which the tracker's own exit flag (moving average\n"
+    "   of S(x_hat) over --exit-window frames, default the weights file's; hysteresis\n"
+    "   --exit-frames-on N / --exit-frames-off N, default 1) calls >= 95% (--target-tpr) of the\n"
+    "   visible frames present, pooled over all sequences.\n"
+    "   With the hold on, the frames tracked depend on the hold's threshold, so phi is sought as a\n"
+    "   fixed point: track holding at the current phi, choose phi again on those runs, repeat until\n"
+    "   it no longer changes, at most --rounds N times (default 8; 0: hold at the file's threshold\n"
+    "   only). Each round is reported on stderr. Without convergence, the round whose own runs give\n"
+    "   the lowest FPR at the target is kept. Either way the file records the hold's threshold of\n"
+    "   the runs phi was chosen on (hold_threshold), so track and eval with the file follow exactly\n"
+    "   those runs and their flag keeps the target TPR on this data.\n"
     "3. reports AUROC and FPR at 95% TPR of per-frame S(x_hat), TPR/FPR of the moving average at\n"
     "   phi, and upstream's own numbers (its swapped sets: its AUROC is near 0 for a good detector).\n"
-    "--out writes odin_epsilon, exit_threshold and exit_window as 'key = value' lines for\n"
-    "'exot track --config FILE'.\n"
+    "--out writes odin_epsilon, exit_threshold, exit_window, exit_hold, hold_threshold and the\n"
+    "hysteresis as 'key = value' lines for 'exot track --config FILE' and 'exot eval --config FILE'.\n"
     "--weights W.exot  the model; --data DIR  a sequence folder or a TREK-150 root (repeatable);\n"
     "--threads N  threads of the network (default: the hardware threads).";
 
@@ -55,10 +65,65 @@ std::string fmt(double v, const char* f = "%.4f") {
     return buf;
 }
 
+// Where phi was placed: the runs (tracked with the hold at hold_threshold) it was chosen on.
+struct PhiSearch {
+    double hold_threshold = NAN;
+    const std::vector<SequenceScores>* runs = nullptr;
+    int rounds = 0;  // re-tracking rounds made
+    bool converged = false;
+};
+
+// With the hold on, which frames are tracked depends on the hold's threshold, and phi on the
+// frames tracked. Round 0 holds at the file's threshold; round k holds at the phi of round k-1.
+// A phi equal to the hold it was chosen under is a fixed point: track and eval holding at phi
+// see exactly its runs. Without one (rounds exhausted, or a hold seen before: a cycle), every
+// round is still a consistent pair (its hold, the phi chosen on its runs); the one with the
+// lowest pooled FPR at the target keeps the promise best.
+PhiSearch fixed_point_phi(EpsilonPasses& passes, double epsilon, double file_threshold, const ExitRule& rule,
+                          double target_tpr, int max_rounds) {
+    struct Round {
+        double hold, phi;
+        Rates at_phi;
+        const std::vector<SequenceScores>* runs;
+    };
+    std::vector<Round> rounds;
+    double hold = file_threshold;
+    for (int k = 0; k <= max_rounds; ++k) {
+        const std::vector<SequenceScores>& runs = passes.at(epsilon, hold);
+        const double phi = choose_decision_threshold(runs, rule, target_tpr);
+        const Rates r = pooled_decision_rates(runs, rule, phi);
+        rounds.push_back({hold, phi, r, &runs});
+        std::fprintf(stderr, "exot calibrate: round %d/%d: hold at %.9g -> phi %.9g (exit flag TPR %.1f%%, FPR %.1f%%)\n",
+                     k, max_rounds, hold, phi, 100 * r.tpr, 100 * r.fpr);
+        if (phi == hold) {
+            std::fprintf(stderr, "exot calibrate: fixed point after %d rounds\n", k);
+            return {hold, &runs, k, true};
+        }
+        if (k == 0 && max_rounds == 0) return {hold, &runs, 0, true};
+        bool seen = false;
+        for (const Round& q : rounds) seen = seen || q.hold == phi;
+        if (seen) {
+            std::fprintf(stderr, "exot calibrate: phi %.9g was a hold of an earlier round: the rounds cycle\n", phi);
+            break;
+        }
+        hold = phi;
+    }
+    size_t best = 0;
+    for (size_t i = 1; i < rounds.size(); ++i)
+        if (rounds[i].at_phi.fpr < rounds[best].at_phi.fpr ||
+            (std::isnan(rounds[best].at_phi.fpr) && !std::isnan(rounds[i].at_phi.fpr)))
+            best = i;
+    std::fprintf(stderr, "exot calibrate: no fixed point; keeping round %zu (hold at %.9g, phi %.9g)\n", best,
+                 rounds[best].hold, rounds[best].phi);
+    // The runs' phi is rounds[best].phi; choose_exit_threshold finds it again on these runs.
+    return {rounds[best].hold, rounds[best].runs, static_cast<int>(rounds.size()) - 1, false};
+}
+
 }  // namespace
 
 int cmd_calibrate(int argc, char** argv) {
-    CliArgs a(argc, argv, {"weights", "data", "epsilons", "exit-window", "exit-hold", "out", "threads", "target-tpr"}, {"halve", "help"});
+    CliArgs a(argc, argv, {"weights", "data", "epsilons", "exit-window", "exit-hold", "out", "threads", "target-tpr",
+                                 "exit-frames-on", "exit-frames-off", "rounds"}, {"halve", "help"});
     if (a.flag("help")) {
         std::puts(kCalibrateUsage);
         return 0;
@@ -81,6 +146,9 @@ int cmd_calibrate(int argc, char** argv) {
     // The same tracker as track and eval: the file's exit_hold unless overridden (with the hold
     // on, the frames tracked depend on the file's exit_threshold, which the hold compares with).
     const int hold_opt = a.integer("exit-hold", -1, 0, 1);
+    const int frames_on = a.integer("exit-frames-on", 1, 1, 1 << 20);
+    const int frames_off = a.integer("exit-frames-off", 1, 1, 1 << 20);
+    const int max_rounds = a.integer("rounds", 8, 0, 100);
     set_num_threads(a.integer("threads", default_threads(), 1, 256));
     if (a.has("out")) {  // before the passes, not after them
         NamedPaths inputs = {{"--weights", weights_path}};
@@ -110,8 +178,8 @@ int cmd_calibrate(int argc, char** argv) {
         throw std::runtime_error("no sequence has a visible frame after its first box; nothing to calibrate on");
     std::printf("calibrating %s on %zu sequences: %zu frames tracked after initialisation, %zu visible, %zu absent\n",
                 weights_path.c_str(), seqs.size(), frames, visible, frames - visible);
-    std::printf("tracker settings: exit_hold %d%s, exit window %d\n", hold,
-                hold_opt >= 0 ? " (--exit-hold)" : " (the weights file's)", window);
+    std::printf("tracker settings: exit_hold %d%s, exit window %d, exit frames on/off %d/%d\n", hold,
+                hold_opt >= 0 ? " (--exit-hold)" : " (the weights file's)", window, frames_on, frames_off);
 
     std::printf("%-10s  %s\n", "epsilon", "mean S(x_hat) over visible frames (mean over sequences)");
     std::vector<double> means;
@@ -127,8 +195,17 @@ int cmd_calibrate(int argc, char** argv) {
         std::printf("epsilon* = %g (highest mean; --halve would give %g as upstream)\n", choice.epsilon,
                     choice.best_epsilon / 2);
 
-    const std::vector<SequenceScores>& final_runs = passes.at(choice.epsilon);
-    const ExitThresholdChoice t = choose_exit_threshold(final_runs, target_tpr);
+    const ExitRule rule{window, frames_on, frames_off};
+    const double file_threshold = weights->cfg.exit_threshold;
+    const PhiSearch search = hold ? fixed_point_phi(passes, choice.epsilon, file_threshold, rule, target_tpr, max_rounds)
+                                  : PhiSearch{NAN, &passes.at(choice.epsilon), 0, true};
+    const std::vector<SequenceScores>& final_runs = *search.runs;
+    const ExitThresholdChoice t = choose_exit_threshold(final_runs, rule, target_tpr);
+    if (hold)
+        std::printf("hold threshold %.9g (%s)\n", search.hold_threshold,
+                    search.converged ? (search.rounds ? "a fixed point: phi chosen on runs held at phi"
+                                                      : "the file's exit_threshold (--rounds 0)")
+                                     : "no fixed point: the round with the lowest FPR at the target");
     std::printf("\nper sequence at epsilon* (upstream = lib/test/evaluation/tracker.py metric on per-frame S(x_hat)):\n");
     std::printf("%-32s %6s %6s %10s %8s %12s %12s %14s\n", "sequence", "frames", "absent", "mean S vis", "AUROC",
                 "FPR@95%TPR", "upstream AUC", "upstream thr");
@@ -140,7 +217,7 @@ int cmd_calibrate(int argc, char** argv) {
     }
 
     std::printf("\nall sequences pooled, epsilon* = %g, exit window %d:\n", choice.epsilon, window);
-    std::printf("  phi = %.6g: %s of visible frames' moving average >= phi (target %s); FPR at phi %s "
+    std::printf("  phi = %.6g: the exit flag calls %s of visible frames present (target %s); FPR at phi %s "
                 "(absent frames the tracker would still call visible)\n",
                 t.phi, fmt(t.at_phi.tpr * 100, "%.1f%%").c_str(), fmt(target_tpr * 100, "%.4g%%").c_str(),
                 fmt(t.at_phi.fpr).c_str());
@@ -158,16 +235,19 @@ int cmd_calibrate(int argc, char** argv) {
         o.exit_threshold = t.phi;
         o.exit_window = window;
         o.exit_hold = hold;
-        // The hold compared with the file's threshold while the frames were tracked; keeping it
-        // there makes track and eval follow exactly the trajectories phi was placed on (holding
-        // at phi instead would change them, and phi with them).
-        if (hold) o.hold_threshold = weights->cfg.exit_threshold;
+        o.exit_frames_on = frames_on;
+        o.exit_frames_off = frames_off;
+        // The threshold the hold compared with while phi's runs were tracked: track and eval
+        // with the file then follow exactly those runs.
+        if (hold) o.hold_threshold = search.hold_threshold;
         char comment[512];
         std::snprintf(comment, sizeof comment,
                       "exot calibrate: %zu sequences, %zu frames (%zu absent)%s\n"
-                      "per-frame S(x_hat) AUROC %s, FPR at 95%% TPR %s; moving average at phi: TPR %s, FPR %s",
+                      "per-frame S(x_hat) AUROC %s, FPR at 95%% TPR %s; exit flag at phi, pooled over frames: TPR %s, FPR %s"
+                      " (target TPR %s)",
                       seqs.size(), frames, frames - visible, halve ? ", epsilon halved" : "", fmt(t.auroc).c_str(),
-                      fmt(t.at_tpr95.fpr).c_str(), fmt(t.at_phi.tpr).c_str(), fmt(t.at_phi.fpr).c_str());
+                      fmt(t.at_tpr95.fpr).c_str(), fmt(t.at_phi.tpr).c_str(), fmt(t.at_phi.fpr).c_str(),
+                      fmt(target_tpr, "%g").c_str());
         write_options_file(a.str("out"), o, comment);
         std::printf("wrote %s (odin_epsilon, exit_threshold, exit_window, exit_hold%s) for 'exot track --config'\n",
                     a.str("out").c_str(), hold ? ", hold_threshold" : "");

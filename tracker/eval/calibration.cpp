@@ -22,8 +22,9 @@ SequenceScores track_sequence_scores(TrackingLoop& tracker, const Sequence& seq)
         for (size_t i = s.init_frame + 1; i < seq.size(); ++i) {
             const FrameResult r = tracker.track(load_image(seq.frames[i]));
             s.score_perturbed.push_back(r.score_perturbed);
-            s.score_avg.push_back(avg.add(r.score_perturbed));
+            s.score_avg.push_back(r.non_finite ? avg.average() : avg.add(r.score_perturbed));
             s.present.push_back(seq.present(i));
+            s.non_finite.push_back(r.non_finite);
         }
     } catch (const std::exception& e) {
         throw std::runtime_error("sequence " + seq.name + ": " + e.what());

@@ -20,6 +20,7 @@ struct SequenceScores {
     std::vector<double> score_avg;        // its moving average in double, exactly as the tracker's
                                           // ExitDecision compares it with phi
     std::vector<bool> present;            // ground truth: target in view
+    std::vector<bool> non_finite;         // the network gave NaN/Inf: the exit decision was not fed
     size_t init_frame = 0;                // index of the initialisation frame in the sequence
 };
 

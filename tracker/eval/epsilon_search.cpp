@@ -34,20 +34,23 @@ EpsilonPasses::EpsilonPasses(std::shared_ptr<const ExotWeights> weights, std::st
       exit_hold_(exit_hold),
       exit_threshold_(exit_threshold) {}
 
-const std::vector<SequenceScores>& EpsilonPasses::at(double epsilon) {
-    auto it = passes_.find(epsilon);
+const std::vector<SequenceScores>& EpsilonPasses::at(double epsilon, double hold_threshold) {
+    // NaN never equals itself: the file's threshold is looked up under its own value.
+    const double key_hold = std::isnan(hold_threshold) ? weights_->cfg.exit_threshold : hold_threshold;
+    const std::pair<double, double> key{epsilon, key_hold};
+    auto it = passes_.find(key);
     if (it != passes_.end()) return it->second;
     TrackerOptions o;
     o.epsilon = epsilon;
     o.exit_window = exit_window_;
     o.exit_hold = exit_hold_;
-    o.exit_threshold = exit_threshold_;
+    o.hold_threshold = key_hold;
     TrackingLoop tracker(weights_, o);
     if (!tracker.exit_aware())
         throw std::runtime_error(weights_name_ + ": the weights have no OOD head; there is no exit score to calibrate");
     std::vector<SequenceScores> runs;
     for (const Sequence& s : sequences_) runs.push_back(track_sequence_scores(tracker, s));
-    return passes_.emplace(epsilon, std::move(runs)).first->second;
+    return passes_.emplace(key, std::move(runs)).first->second;
 }
 
 PassFrameCounts count_pass_frames(const std::vector<SequenceScores>& pass) {
@@ -71,14 +74,15 @@ double mean_visible_score(const std::vector<SequenceScores>& pass) {
     return n ? sum / static_cast<double>(n) : NAN;
 }
 
-ExitThresholdChoice choose_exit_threshold(const std::vector<SequenceScores>& pass, double visible_fraction) {
+ExitThresholdChoice choose_exit_threshold(const std::vector<SequenceScores>& pass, const ExitRule& rule,
+                                          double visible_fraction) {
     const Pooled p = pool(pass);
     if (p.avg_present.empty()) throw std::runtime_error("no visible frame to place the exit threshold on");
     ExitThresholdChoice c;
-    c.phi = present_threshold(p.avg_present, visible_fraction);
+    c.phi = choose_decision_threshold(pass, rule, visible_fraction);
     c.auroc = auroc(p.present, p.absent);
     c.at_tpr95 = fpr_at_tpr(p.present, p.absent, 0.95);
-    c.at_phi = rates_at(p.avg_present, p.avg_absent, c.phi);
+    c.at_phi = pooled_decision_rates(pass, rule, c.phi);
     c.upstream = upstream_fpr_auroc(p.present, p.absent);
     c.has_absent = !p.absent.empty();
     return c;

@@ -9,11 +9,13 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tracker/eval/calibration.h"
 #include "tracker/eval/dataset.h"
 #include "tracker/eval/exit_metrics.h"
+#include "tracker/eval/exit_rule_replay.h"
 
 namespace exot {
 
@@ -26,9 +28,12 @@ public:
                   const std::vector<Sequence>& sequences, int exit_window, int exit_hold,
                   double exit_threshold = NAN);
 
-    // The exit scores of every sequence tracked with `epsilon`, in sequence order. Throws
-    // std::runtime_error when the weights have no OOD head.
-    const std::vector<SequenceScores>& at(double epsilon);
+    // The exit scores of every sequence tracked with `epsilon`, in sequence order, the hold
+    // comparing with the constructor's exit_threshold. Throws std::runtime_error when the
+    // weights have no OOD head.
+    const std::vector<SequenceScores>& at(double epsilon) { return at(epsilon, exit_threshold_); }
+    // The same with the hold comparing with `hold_threshold` (NaN: the file's exit threshold).
+    const std::vector<SequenceScores>& at(double epsilon, double hold_threshold);
 
 private:
     std::shared_ptr<const ExotWeights> weights_;
@@ -36,7 +41,7 @@ private:
     const std::vector<Sequence>& sequences_;
     int exit_window_, exit_hold_;
     double exit_threshold_;
-    std::map<double, std::vector<SequenceScores>> passes_;
+    std::map<std::pair<double, double>, std::vector<SequenceScores>> passes_;  // (epsilon, hold threshold)
 };
 
 // Frames of a pass (after each sequence's initialisation frame) and the sequences that have no
@@ -53,15 +58,17 @@ double mean_visible_score(const std::vector<SequenceScores>& pass);
 
 // phi on a pass, pooled over its sequences, and the separation figures at it.
 struct ExitThresholdChoice {
-    double phi = 0;           // largest threshold keeping `visible_fraction` of visible moving averages
+    double phi = 0;           // largest threshold whose decision keeps `visible_fraction` of visible frames
     double auroc = 0;         // of per-frame S(x_hat)
     Rates at_tpr95;           // per-frame S(x_hat) at 95% TPR
-    Rates at_phi;             // the moving average at phi
+    Rates at_phi;             // the tracker's flag at phi (exit_rule_replay.h), pooled over frames
     UpstreamOodMetrics upstream;
     bool has_absent = false;  // AUROC and FPR need absent frames
 };
-// Throws std::runtime_error when the pass has no visible frame.
-ExitThresholdChoice choose_exit_threshold(const std::vector<SequenceScores>& pass, double visible_fraction = 0.95);
+// phi = choose_decision_threshold: the decision is the flag `rule` raises, hysteresis included,
+// as track and eval will see it. Throws std::runtime_error when the pass has no visible frame.
+ExitThresholdChoice choose_exit_threshold(const std::vector<SequenceScores>& pass, const ExitRule& rule,
+                                          double visible_fraction = 0.95);
 
 // Per-sequence separation of visible from absent frames by S(x_hat).
 struct SequenceSeparation {

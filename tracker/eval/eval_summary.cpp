@@ -22,6 +22,8 @@ ExitRates exit_rates(const std::vector<double>& scores, const std::vector<bool>&
         (present[i] ? keep_p : keep_a) += called_present[i];
         if (!std::isnan(scores[i])) (present[i] ? sp : sa).push_back(scores[i]);
     }
+    r.kept_present = keep_p;
+    r.kept_absent = keep_a;
     if (r.present) r.tpr = static_cast<double>(keep_p) / static_cast<double>(r.present);
     if (r.absent) r.fpr = static_cast<double>(keep_a) / static_cast<double>(r.absent);
     if (mode != BoxMetricsMode::Standard) {
@@ -100,6 +102,8 @@ std::string json_metrics(const BoxMetrics& b, const BoxMetrics& sb, const Trek15
     field("fpr", summary_number(e.fpr95));
     field("tpr_at_phi", summary_number(e.tpr));
     field("fpr_at_phi", summary_number(e.fpr));
+    field("tpr_at_phi_pooled", summary_number(e.pooled_tpr()));
+    field("fpr_at_phi_pooled", summary_number(e.pooled_fpr()));
     o += ind + "\"stark\": {\"auroc\": " + summary_number(s.auroc) + ", \"fpr\": " + summary_number(s.fpr95) +
          ", \"tpr_at_decision\": " + summary_number(s.tpr) + ", \"fpr_at_decision\": " + summary_number(s.fpr) +
          ", \"auc\": " + summary_number(sb.auc) + ", \"op75\": " + summary_number(sb.op75) +
@@ -208,6 +212,11 @@ EvalSummary summarize(const std::string& name, std::vector<SequenceEval> sequenc
     for (const SequenceEval& q : s.sequences) present += q.exot.present, absent += q.exot.absent;
     s.exot.present = s.stark.present = present;
     s.exot.absent = s.stark.absent = absent;
+    s.exot.kept_present = s.exot.kept_absent = s.stark.kept_present = s.stark.kept_absent = 0;
+    for (const SequenceEval& q : s.sequences) {
+        s.exot.kept_present += q.exot.kept_present, s.exot.kept_absent += q.exot.kept_absent;
+        s.stark.kept_present += q.stark.kept_present, s.stark.kept_absent += q.stark.kept_absent;
+    }
     return s;
 }
 
@@ -240,6 +249,12 @@ std::string format_summary(const EvalSummary& s, bool upstream) {
                   "TPR %s%%, FPR %s%%\n",
                   std::isfinite(phi) ? (" = " + fixed(phi, "%.4g")).c_str() : "", pct(s.exot.tpr, 0).c_str(),
                   pct(s.exot.fpr, 0).c_str(), pct(s.stark.tpr, 0).c_str(), pct(s.stark.fpr, 0).c_str());
+    o += buf;
+    std::snprintf(buf, sizeof buf,
+                  "  EXOT's decision pooled over all tracked frames: TPR %s%% (%zu of %zu visible frames called "
+                  "present), FPR %s%% (%zu of %zu absent)\n",
+                  pct(s.exot.pooled_tpr(), 0).c_str(), s.exot.kept_present, s.exot.present,
+                  pct(s.exot.pooled_fpr(), 0).c_str(), s.exot.kept_absent, s.exot.absent);
     o += buf;
     std::snprintf(buf, sizeof buf, "boxes: AUC %s%%, OP50 %s%%, OP75 %s%%, precision@20px %s%%, P_norm@0.20 %s%%\n",
                   pct(s.box.auc, 0).c_str(), pct(s.box.op50, 0).c_str(), pct(s.box.op75, 0).c_str(),

@@ -41,6 +41,11 @@ struct ExitRates {
     double fpr95 = NAN;              // FPR at 95% TPR of the per-frame score
     double tpr = NAN;                // the binary decision: fraction of present frames called present
     double fpr = NAN;                //                      fraction of absent frames called present
+    size_t kept_present = 0, kept_absent = 0;  // frames the decision called present; totals in a summary
+    // The decision's rates pooled over frames (a summary's tpr / fpr are means over sequences):
+    // what `exot calibrate`'s target TPR is stated in.
+    double pooled_tpr() const { return present ? double(kept_present) / double(present) : NAN; }
+    double pooled_fpr() const { return absent ? double(kept_absent) / double(absent) : NAN; }
 };
 
 struct SequenceEval {
