@@ -56,6 +56,13 @@ std::string make_sequence() {
     return dir;
 }
 
+std::string read_file(const std::string& path) {
+    std::ifstream f(path);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
 // The `exit` column of results.tsv, row per frame.
 std::vector<int> exit_column(const std::string& path) {
     std::ifstream f(path);
@@ -128,8 +135,9 @@ TEST_CASE("calibrate writes the options file and track --config applies it") {
 TEST_CASE("calibrate with the hold: phi is placed on the frames track --config then follows") {
     const std::string seq = make_sequence(), cfg = scratch.path() + "/options_hold.txt";
     std::string out;
+    // --rounds 0: the hold stays at the file's threshold (round 0 of the fixed-point search).
     int rc = run_exot("calibrate --weights " + quoted(tiny_weights_path()) + " --data " + quoted(seq) +
-                          " --epsilons 0.02 --exit-window 5 --exit-hold 1 --threads 1 --out " + quoted(cfg),
+                          " --epsilons 0.02 --exit-window 5 --exit-hold 1 --rounds 0 --threads 1 --out " + quoted(cfg),
                       &out);
     INFO(out);
     REQUIRE(rc == 0);
@@ -160,6 +168,45 @@ TEST_CASE("calibrate with the hold: phi is placed on the frames track --config t
     };
     CHECK(boxes(a) == boxes(b));
     CHECK(boxes(a).size() == size_t(kFrames) + 1);
+}
+
+TEST_CASE("calibrate's fixed-point rounds with the hold and hysteresis: track --config keeps the promised TPR") {
+    const std::string seq = make_sequence(), cfg = scratch.path() + "/options_rounds.txt";
+    std::string out;
+    int rc = run_exot("calibrate --weights " + quoted(tiny_weights_path()) + " --data " + quoted(seq) +
+                          " --epsilons 0.02 --exit-window 3 --exit-hold 1 --exit-frames-on 2 --exit-frames-off 2"
+                          " --rounds 3 --threads 1 --out " + quoted(cfg),
+                      &out);
+    INFO(out);
+    REQUIRE(rc == 0);
+    CHECK(contains(out, "exot calibrate: round 0/3: hold at "));
+    CHECK(contains(out, "keeping round "));
+    CHECK(contains(out, "exit frames on/off 2/2"));
+    exot::TrackerOptions o;
+    exot::read_options_file(cfg, o);
+    CHECK(o.exit_hold == 1);
+    CHECK(o.exit_frames_on == 2);
+    CHECK(o.exit_frames_off == 2);
+    REQUIRE(std::isfinite(o.hold_threshold));
+    REQUIRE(std::isfinite(o.exit_threshold));
+    // The flag track raises with the file (hysteresis and hold included) keeps >= 95% of the 37
+    // visible frames after the first one present: ceil(0.95 * 37) = 36.
+    const std::string res = scratch.path() + "/rounds.tsv";
+    const std::string base = "track --weights " + quoted(tiny_weights_path()) + " --frames " + quoted(seq) + " --init " +
+                             std::to_string(object_x(0)) + "," + std::to_string(object_y(0)) +
+                             ",24,24 --threads 1 --quiet --config " + quoted(cfg) + " --out ";
+    REQUIRE(run_exot(base + quoted(res), &out) == 0);
+    const std::vector<int> ex = exit_column(res);
+    REQUIRE(ex.size() == size_t(kFrames));
+    int visible = 0, kept = 0;
+    for (int i = 1; i < kFrames; ++i)
+        if (visible_frame(i)) ++visible, kept += ex[size_t(i)] == 0;
+    CHECK(visible == 37);
+    CHECK(kept >= 36);
+    // The file's own promise line names the pooled TPR of those frames.
+    char promise[64];
+    std::snprintf(promise, sizeof promise, "pooled over frames: TPR %.4f", kept / 37.0);
+    CHECK(contains(read_file(cfg), promise));
 }
 
 TEST_CASE("calibrate --halve halves the best epsilon; --data repeats") {
@@ -199,6 +246,9 @@ TEST_CASE("calibrate and track --config reject bad input") {
     CHECK(contains(out, "--halve"));
     CHECK_FALSE(contains(out, "convert"));  // a robot PC has no Python converter to rerun
     CHECK(contains(out, "hold_threshold"));
+    CHECK(contains(out, "--rounds N"));
+    CHECK(run_exot("calibrate" + w + " --data " + quoted(seq) + " --rounds -1", &out) == 2);
+    CHECK(run_exot("calibrate" + w + " --data " + quoted(seq) + " --exit-frames-on 0", &out) == 2);
 
     const std::string track = "track" + w + " --frames " + quoted(seq) + " --init 20,40,24,24 --quiet --out " +
                               quoted(scratch.path() + "/r.tsv");

@@ -45,12 +45,12 @@ const char* kCalibrateUsage =
     "   With the hold on, the frames tracked depend on the hold's threshold, so phi is sought as a\n"
     "   fixed point: track holding at the current phi, choose phi again on those runs, repeat until\n"
     "   it no longer changes, at most --rounds N times (default 8; 0: hold at the file's threshold\n"
-    "   only). Each round is reported on stderr. Without convergence, the round whose own runs give\n"
-    "   the lowest FPR at the target is kept. Either way the file records the hold's threshold of\n"
-    "   the runs phi was chosen on (hold_threshold), so track and eval with the file follow exactly\n"
-    "   those runs and their flag keeps the target TPR on this data.\n"
-    "3. reports AUROC and FPR at 95% TPR of per-frame S(x_hat), TPR/FPR of the moving average at\n"
-    "   phi, and upstream's own numbers (its swapped sets: its AUROC is near 0 for a good detector).\n"
+    "   only), or until a hold comes back (a cycle). Each round is reported on stderr. Every round\n"
+    "   pairs a hold with the phi chosen on its runs; the round with the lowest FPR at the target is\n"
+    "   kept, and the file records its hold (hold_threshold), so track and eval with the file follow\n"
+    "   exactly the runs phi was chosen on and their flag keeps the target TPR on this data.\n"
+    "3. reports AUROC and FPR at 95% TPR of per-frame S(x_hat), TPR/FPR of the exit flag at phi\n"
+    "   (pooled over frames), and upstream's own numbers (its swapped sets: its AUROC is near 0 for a good detector).\n"
     "--out writes odin_epsilon, exit_threshold, exit_window, exit_hold, hold_threshold and the\n"
     "hysteresis as 'key = value' lines for 'exot track --config FILE' and 'exot eval --config FILE'.\n"
     "--weights W.exot  the model; --data DIR  a sequence folder or a TREK-150 root (repeatable);\n"
@@ -69,16 +69,18 @@ std::string fmt(double v, const char* f = "%.4f") {
 struct PhiSearch {
     double hold_threshold = NAN;
     const std::vector<SequenceScores>* runs = nullptr;
-    int rounds = 0;  // re-tracking rounds made
-    bool converged = false;
+    int rounds = 0;            // re-tracking rounds made
+    int round = 0;             // the round kept (0: the hold at the file's threshold)
+    bool fixed_point = false;  // its phi equals its hold
 };
 
 // With the hold on, which frames are tracked depends on the hold's threshold, and phi on the
-// frames tracked. Round 0 holds at the file's threshold; round k holds at the phi of round k-1.
-// A phi equal to the hold it was chosen under is a fixed point: track and eval holding at phi
-// see exactly its runs. Without one (rounds exhausted, or a hold seen before: a cycle), every
-// round is still a consistent pair (its hold, the phi chosen on its runs); the one with the
-// lowest pooled FPR at the target keeps the promise best.
+// frames tracked. Round 0 holds at the file's threshold; round k holds at the phi of round k-1,
+// until phi equals the hold it was chosen under (a fixed point: holding at phi gives exactly
+// its runs), a hold comes back (a cycle) or the rounds run out. Every round is a consistent
+// pair (its hold, the phi chosen on its runs): track and eval with both in the file follow
+// those runs and see the target TPR. Of these the one with the lowest pooled FPR at the
+// target is kept (the first on ties), a fixed point only when it is no worse.
 PhiSearch fixed_point_phi(EpsilonPasses& passes, double epsilon, double file_threshold, const ExitRule& rule,
                           double target_tpr, int max_rounds) {
     struct Round {
@@ -87,6 +89,7 @@ PhiSearch fixed_point_phi(EpsilonPasses& passes, double epsilon, double file_thr
         const std::vector<SequenceScores>* runs;
     };
     std::vector<Round> rounds;
+    bool converged = false;
     double hold = file_threshold;
     for (int k = 0; k <= max_rounds; ++k) {
         const std::vector<SequenceScores>& runs = passes.at(epsilon, hold);
@@ -97,13 +100,13 @@ PhiSearch fixed_point_phi(EpsilonPasses& passes, double epsilon, double file_thr
                      k, max_rounds, hold, phi, 100 * r.tpr, 100 * r.fpr);
         if (phi == hold) {
             std::fprintf(stderr, "exot calibrate: fixed point after %d rounds\n", k);
-            return {hold, &runs, k, true};
+            converged = true;
+            break;
         }
-        if (k == 0 && max_rounds == 0) return {hold, &runs, 0, true};
         bool seen = false;
         for (const Round& q : rounds) seen = seen || q.hold == phi;
         if (seen) {
-            std::fprintf(stderr, "exot calibrate: phi %.9g was a hold of an earlier round: the rounds cycle\n", phi);
+            std::fprintf(stderr, "exot calibrate: phi %.9g was the hold of an earlier round: the rounds cycle\n", phi);
             break;
         }
         hold = phi;
@@ -113,10 +116,16 @@ PhiSearch fixed_point_phi(EpsilonPasses& passes, double epsilon, double file_thr
         if (rounds[i].at_phi.fpr < rounds[best].at_phi.fpr ||
             (std::isnan(rounds[best].at_phi.fpr) && !std::isnan(rounds[i].at_phi.fpr)))
             best = i;
-    std::fprintf(stderr, "exot calibrate: no fixed point; keeping round %zu (hold at %.9g, phi %.9g)\n", best,
-                 rounds[best].hold, rounds[best].phi);
-    // The runs' phi is rounds[best].phi; choose_exit_threshold finds it again on these runs.
-    return {rounds[best].hold, rounds[best].runs, static_cast<int>(rounds.size()) - 1, false};
+    if (max_rounds > 0)
+        std::fprintf(stderr, "exot calibrate: %skeeping round %zu (hold at %.9g, phi %.9g: the lowest FPR at the target)\n",
+                     converged ? "" : "no fixed point; ", best, rounds[best].hold, rounds[best].phi);
+    PhiSearch r;
+    r.hold_threshold = rounds[best].hold;
+    r.runs = rounds[best].runs;
+    r.rounds = static_cast<int>(rounds.size()) - 1;
+    r.fixed_point = rounds[best].phi == rounds[best].hold;
+    r.round = static_cast<int>(best);
+    return r;
 }
 
 }  // namespace
@@ -198,14 +207,13 @@ int cmd_calibrate(int argc, char** argv) {
     const ExitRule rule{window, frames_on, frames_off};
     const double file_threshold = weights->cfg.exit_threshold;
     const PhiSearch search = hold ? fixed_point_phi(passes, choice.epsilon, file_threshold, rule, target_tpr, max_rounds)
-                                  : PhiSearch{NAN, &passes.at(choice.epsilon), 0, true};
+                                  : PhiSearch{NAN, &passes.at(choice.epsilon), 0, 0, false};
     const std::vector<SequenceScores>& final_runs = *search.runs;
     const ExitThresholdChoice t = choose_exit_threshold(final_runs, rule, target_tpr);
     if (hold)
-        std::printf("hold threshold %.9g (%s)\n", search.hold_threshold,
-                    search.converged ? (search.rounds ? "a fixed point: phi chosen on runs held at phi"
-                                                      : "the file's exit_threshold (--rounds 0)")
-                                     : "no fixed point: the round with the lowest FPR at the target");
+        std::printf("hold threshold %.9g (round %d of %d%s%s)\n", search.hold_threshold, search.round, search.rounds,
+                    search.round == 0 ? ": the file's exit_threshold" : "",
+                    search.fixed_point ? ", a fixed point: phi = the hold" : "");
     std::printf("\nper sequence at epsilon* (upstream = lib/test/evaluation/tracker.py metric on per-frame S(x_hat)):\n");
     std::printf("%-32s %6s %6s %10s %8s %12s %12s %14s\n", "sequence", "frames", "absent", "mean S vis", "AUROC",
                 "FPR@95%TPR", "upstream AUC", "upstream thr");
