@@ -22,6 +22,8 @@ ExitRates exit_rates(const std::vector<double>& scores, const std::vector<bool>&
         (present[i] ? keep_p : keep_a) += called_present[i];
         if (!std::isnan(scores[i])) (present[i] ? sp : sa).push_back(scores[i]);
     }
+    r.kept_present = keep_p;
+    r.kept_absent = keep_a;
     if (r.present) r.tpr = static_cast<double>(keep_p) / static_cast<double>(r.present);
     if (r.absent) r.fpr = static_cast<double>(keep_a) / static_cast<double>(r.absent);
     if (mode != BoxMetricsMode::Standard) {
@@ -100,6 +102,8 @@ std::string json_metrics(const BoxMetrics& b, const BoxMetrics& sb, const Trek15
     field("fpr", summary_number(e.fpr95));
     field("tpr_at_phi", summary_number(e.tpr));
     field("fpr_at_phi", summary_number(e.fpr));
+    field("tpr_at_phi_pooled", summary_number(e.pooled_tpr()));
+    field("fpr_at_phi_pooled", summary_number(e.pooled_fpr()));
     o += ind + "\"stark\": {\"auroc\": " + summary_number(s.auroc) + ", \"fpr\": " + summary_number(s.fpr95) +
          ", \"tpr_at_decision\": " + summary_number(s.tpr) + ", \"fpr_at_decision\": " + summary_number(s.fpr) +
          ", \"auc\": " + summary_number(sb.auc) + ", \"op75\": " + summary_number(sb.op75) +
@@ -116,6 +120,7 @@ std::string json_summary_body(const EvalSummary& s, const std::string& ind) {
     o += json_metrics(s.box, s.stark_box, s.trek, s.exot, s.stark, ind + "  ");
     o += ind + "  \"sequences\": " + std::to_string(s.sequences.size()) + ",\n";
     o += ind + "  \"exit_sequences\": " + std::to_string(s.exit_sequences) + ",\n";
+    o += ind + "  \"events\": " + event_summary_json(s.events, ind + "    ") + ",\n";
     o += ind + "  \"fps\": " + summary_number(s.fps()) + "\n";
     o += ind + "},\n" + ind + "\"sequences\": {";
     for (size_t i = 0; i < s.sequences.size(); ++i) {
@@ -123,6 +128,7 @@ std::string json_summary_body(const EvalSummary& s, const std::string& ind) {
         o += (i ? ",\n" : "\n") + ind + "  " + json_string(q.name) + ": {\n";
         o += json_metrics(q.box, q.stark_box, q.trek, q.exot, q.stark, ind + "    ");
         o += ind + "    \"exit_threshold\": " + summary_number(q.exit_threshold) + ",\n";
+        o += ind + "    \"events\": " + sequence_events_json(q.events, ind + "      ") + ",\n";
         o += ind + "    \"fps\": " + summary_number(q.seconds > 0 ? static_cast<double>(q.tracked) / q.seconds : NAN) +
              "\n" + ind + "  }";
     }
@@ -164,6 +170,13 @@ SequenceEval evaluate_sequence(const Sequence& seq, const SequenceRun& run, BoxM
     }
     e.exot = exit_rates(odin, present, exot_keeps, mode);
     e.stark = exit_rates(conf, present, stark_keeps, mode);
+    std::vector<bool> truth(seq.size());
+    std::vector<int> flag(seq.size(), -1);  // frames up to the initialisation frame are not judged
+    for (size_t i = 0; i < seq.size(); ++i) {
+        truth[i] = seq.present(i);
+        if (i > run.init_frame) flag[i] = run.exit[i];
+    }
+    e.events = exit_events(truth, flag);
     return e;
 }
 
@@ -190,12 +203,20 @@ EvalSummary summarize(const std::string& name, std::vector<SequenceEval> sequenc
     s.stark_box = average_box_metrics(stark_boxes);
     s.trek = average_trek150_scores(trek);
     s.exit_sequences = exot.size();
+    std::vector<const SequenceEvents*> events;
+    for (const SequenceEval& q : s.sequences) events.push_back(&q.events);
+    s.events = summarize_events(events);
     s.exot = mean_rates(exot);
     s.stark = mean_rates(stark);
     size_t absent = 0, present = 0;
     for (const SequenceEval& q : s.sequences) present += q.exot.present, absent += q.exot.absent;
     s.exot.present = s.stark.present = present;
     s.exot.absent = s.stark.absent = absent;
+    s.exot.kept_present = s.exot.kept_absent = s.stark.kept_present = s.stark.kept_absent = 0;
+    for (const SequenceEval& q : s.sequences) {
+        s.exot.kept_present += q.exot.kept_present, s.exot.kept_absent += q.exot.kept_absent;
+        s.stark.kept_present += q.stark.kept_present, s.stark.kept_absent += q.stark.kept_absent;
+    }
     return s;
 }
 
@@ -228,6 +249,12 @@ std::string format_summary(const EvalSummary& s, bool upstream) {
                   "TPR %s%%, FPR %s%%\n",
                   std::isfinite(phi) ? (" = " + fixed(phi, "%.4g")).c_str() : "", pct(s.exot.tpr, 0).c_str(),
                   pct(s.exot.fpr, 0).c_str(), pct(s.stark.tpr, 0).c_str(), pct(s.stark.fpr, 0).c_str());
+    o += buf;
+    std::snprintf(buf, sizeof buf,
+                  "  EXOT's decision pooled over all tracked frames: TPR %s%% (%zu of %zu visible frames called "
+                  "present), FPR %s%% (%zu of %zu absent)\n",
+                  pct(s.exot.pooled_tpr(), 0).c_str(), s.exot.kept_present, s.exot.present,
+                  pct(s.exot.pooled_fpr(), 0).c_str(), s.exot.kept_absent, s.exot.absent);
     o += buf;
     std::snprintf(buf, sizeof buf, "boxes: AUC %s%%, OP50 %s%%, OP75 %s%%, precision@20px %s%%, P_norm@0.20 %s%%\n",
                   pct(s.box.auc, 0).c_str(), pct(s.box.op50, 0).c_str(), pct(s.box.op75, 0).c_str(),
@@ -262,6 +289,13 @@ std::string format_sequence_table(const EvalSummary& s) {
         o += buf;
     }
     return o;
+}
+
+std::string format_event_report(const EvalSummary& s) {
+    std::vector<std::string> names;
+    std::vector<const SequenceEvents*> events;
+    for (const SequenceEval& q : s.sequences) names.push_back(q.name), events.push_back(&q.events);
+    return format_events(names, events, s.events);
 }
 
 std::string eval_json(const std::string& dataset, bool upstream, const EvalSummary& all,
