@@ -39,13 +39,17 @@ include(GNUInstallDirs)
 # project root (every include names its folder: "tracker/core/crop.h") and include/ (the
 # public <exot/exot.h>).
 set(EXOT_ISA_AVX2_FLAGS "-mavx2;-mfma;-mf16c")
+# AVX-VNNI (256-bit VEX vpdpbusd) on top of AVX2: the int8 kernel of CPUs without AVX-512.
+set(EXOT_ISA_AVXVNNI_FLAGS "-mavx2;-mfma;-mf16c;-mavxvnni")
 set(EXOT_ISA_AVX512_FLAGS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512dq;-mavx512bf16;-mavx512vnni;-mavx2;-mfma;-mf16c")
-# exot_isa_flags(SOURCES...): *_avx2.cpp and *_avx512.cpp get their ISA's flags; every other
+# exot_isa_flags(SOURCES...): *_avx2.cpp, *_avxvnni.cpp and *_avx512.cpp get their ISA's flags; every other
 # file is compiled for plain x86-64, so the binary runs on CPUs without them.
 function(exot_isa_flags)
   foreach(src ${ARGN})
     if(src MATCHES "_avx512\\.cpp$")
       set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "${EXOT_ISA_AVX512_FLAGS}")
+    elseif(src MATCHES "_avxvnni\\.cpp$")
+      set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "${EXOT_ISA_AVXVNNI_FLAGS}")
     elseif(src MATCHES "_avx2\\.cpp$")
       set_source_files_properties(${src} PROPERTIES COMPILE_OPTIONS "${EXOT_ISA_AVX2_FLAGS}")
     endif()

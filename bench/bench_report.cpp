@@ -188,11 +188,14 @@ std::string bench_json(const FrameBench& b, const PeakGflops& peak, int threads,
     field("peak_gflops_avx512", num(peak.avx512));
     field("peak_gflops_avx2", num(peak.avx2));
     field("peak_gflops_bf16", num(peak.bf16));
+    field("peak_gops_int8_avx512", num(peak.int8_avx512));
+    field("peak_gops_int8_avxvnni", num(peak.int8_avxvnni));
+    field("peak_gops_int8_avx2", num(peak.int8_avx2));
     field("frame_gmac", num(b.exit_macs / 1e9));
     field("frame_gflops", num(frame_gflops(b)));
     field("threads", std::to_string(threads));
     field("precision", json_string(precision_name(precision)));
-    field("isa", json_string(isa_name(active_isa())));
+    field("isa", json_string(isa_name(active_isa_level())));
     field("frames", std::to_string(frames));
     field("parallel_trackers", to_json(side));
     field("baseline", json_string(b.baseline_note));

@@ -53,7 +53,7 @@ double measure_loop_gflops(double (*loop)(long), int threads, double seconds) {
 }  // namespace
 
 double measure_fma_peak_gflops(Isa isa, int threads, double seconds) {
-    if (static_cast<int>(isa) > static_cast<int>(best_supported_isa())) return 0;
+    if (!isa_supported(isa)) return 0;
     switch (isa) {
         case Isa::Avx512: return measure_loop_gflops(&x86::fma_loop_avx512, threads, seconds);
         case Isa::Avx2: return measure_loop_gflops(&x86::fma_loop_avx2, threads, seconds);
@@ -64,6 +64,17 @@ double measure_fma_peak_gflops(Isa isa, int threads, double seconds) {
 double measure_bf16_dot_peak_gflops(int threads, double seconds) {
     if (!bf16_available()) return 0;
     return measure_loop_gflops(&x86::bf16_dot_loop_avx512, threads, seconds);
+}
+
+double measure_int8_peak_gops(Isa level, int threads, double seconds) {
+    if (!isa_supported(level)) return 0;
+    switch (level) {
+        case Isa::Avx512:
+            return cpu_features().avx512_vnni ? measure_loop_gflops(&x86::int8_dot_loop_avx512, threads, seconds) : 0;
+        case Isa::AvxVnni: return measure_loop_gflops(&x86::int8_dot_loop_avxvnni, threads, seconds);
+        case Isa::Avx2: return measure_loop_gflops(&x86::int8_madd_loop_avx2, threads, seconds);
+        default: return 0;
+    }
 }
 
 }  // namespace exot

@@ -5,6 +5,7 @@
 #include "bench/fma_peak.h"
 #include "bench/openblas_baseline.h"
 #include "engine/cpu_features.h"
+#include "kernels/gemm/gemm_int8.h"
 
 namespace exot {
 
@@ -55,8 +56,16 @@ PeakGflops measure_peak_gflops(int threads, Precision precision) {
     p.avx512 = measure_fma_peak_gflops(Isa::Avx512, threads);
     p.avx2 = measure_fma_peak_gflops(Isa::Avx2, threads);
     p.bf16 = measure_bf16_dot_peak_gflops(threads);
-    // With bf16 the fraction of peak is taken against vdpbf16ps (about twice the fp32 FMA rate).
-    p.used = precision == Precision::BF16 ? p.bf16
+    p.int8_avx512 = measure_int8_peak_gops(Isa::Avx512, threads);
+    p.int8_avxvnni = measure_int8_peak_gops(Isa::AvxVnni, threads);
+    p.int8_avx2 = measure_int8_peak_gops(Isa::Avx2, threads);
+    const Isa q = int8_kernel_level();
+    const double int8_peak = q == Isa::Avx512 ? p.int8_avx512 : q == Isa::AvxVnni ? p.int8_avxvnni
+                           : q == Isa::Avx2 ? p.int8_avx2 : measure_fma_peak_gflops(Isa::Scalar, threads);
+    // With bf16 the fraction of peak is taken against vdpbf16ps (about twice the fp32 FMA rate),
+    // with int8 against its kernel level's int8 instruction (vpdpbusd: four times the FMA's).
+    p.used = precision == Precision::BF16   ? p.bf16
+             : precision == Precision::INT8 ? int8_peak
              : active_isa() == Isa::Avx512 ? p.avx512
              : active_isa() == Isa::Avx2   ? p.avx2
                                            : measure_fma_peak_gflops(Isa::Scalar, threads);

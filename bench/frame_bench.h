@@ -39,9 +39,11 @@ FrameTimings time_frames(const std::shared_ptr<const ExotWeights>& weights, cons
                          const GemmKernelSet* gemm_kernels = nullptr);
 
 // GFLOP/s of the register-only loops (bench/fma_peak.h) on `threads` threads, and the one the
-// figures are taken against: the active ISA's FMA peak, or vdpbf16ps's with bf16.
+// figures are taken against: the active ISA's FMA peak, vdpbf16ps's with bf16, or with int8 the
+// int8 instruction's of the int8 kernel level (GOP/s).
 struct PeakGflops {
     double avx512 = 0, avx2 = 0, bf16 = 0, used = 0;
+    double int8_avx512 = 0, int8_avxvnni = 0, int8_avx2 = 0;   // GOP/s, 0 where the CPU lacks it
 };
 PeakGflops measure_peak_gflops(int threads, Precision precision);
 

@@ -57,7 +57,9 @@ ParallelTrackersFigures measure_parallel_trackers(const std::string& weights_pat
     if (trackers < 2 || count < 1 || frames.empty())
         throw std::invalid_argument("measure_parallel_trackers: needs >= 2 trackers, >= 1 frame to time and a frame");
     const auto model =
-        api::Model::load(weights_path, precision == Precision::BF16 ? api::Precision::BF16 : api::Precision::FP32);
+        api::Model::load(weights_path, precision == Precision::BF16   ? api::Precision::BF16
+                                       : precision == Precision::INT8 ? api::Precision::INT8
+                                                                      : api::Precision::FP32);
     ParallelTrackersFigures f;
     f.trackers = trackers;
     f.frames = count;

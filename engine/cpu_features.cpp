@@ -33,6 +33,7 @@ CpuFeatures probe() {
     f.avx512_vnni = ((c >> 11) & 1) && z;
     __cpuid_count(7, 1, a, b, c, d);
     f.avx512_bf16 = ((a >> 5) & 1) && z;
+    f.avx_vnni = ((a >> 4) & 1) && f.avx2;
     return f;
 }
 
@@ -59,18 +60,30 @@ Isa best_supported_isa() {
     return Isa::Scalar;
 }
 
-Isa active_isa() {
+bool isa_supported(Isa isa) {
+    if (isa == Isa::AvxVnni) return best_supported_isa() != Isa::Scalar && cpu_features().avx_vnni;
+    return static_cast<int>(isa) <= static_cast<int>(best_supported_isa());
+}
+
+Isa active_isa_level() {
     int lim = g_limit.load(std::memory_order_relaxed);
     if (lim < 0) {
         lim = static_cast<int>(env_limit());
+        // An EXOT_ISA=avxvnni on a CPU without AVX-VNNI is AVX2 (set_isa_limit refuses it).
+        if (static_cast<Isa>(lim) == Isa::AvxVnni && !isa_supported(Isa::AvxVnni)) lim = static_cast<int>(Isa::Avx2);
         g_limit.store(lim, std::memory_order_relaxed);
     }
     const int best = static_cast<int>(best_supported_isa());
     return static_cast<Isa>(lim < best ? lim : best);
 }
 
+Isa active_isa() {
+    const Isa level = active_isa_level();
+    return level == Isa::AvxVnni ? Isa::Avx2 : level;
+}
+
 bool set_isa_limit(Isa isa) {
-    if (static_cast<int>(isa) > static_cast<int>(best_supported_isa())) return false;
+    if (!isa_supported(isa)) return false;
     g_limit.store(static_cast<int>(isa), std::memory_order_relaxed);
     return true;
 }
@@ -78,6 +91,7 @@ bool set_isa_limit(Isa isa) {
 bool parse_isa(const std::string& s, Isa* out) {
     if (s == "scalar" || s == "portable") { *out = Isa::Scalar; return true; }
     if (s == "avx2") { *out = Isa::Avx2; return true; }
+    if (s == "avxvnni") { *out = Isa::AvxVnni; return true; }
     if (s == "avx512") { *out = Isa::Avx512; return true; }
     return false;
 }
@@ -85,6 +99,7 @@ bool parse_isa(const std::string& s, Isa* out) {
 const char* isa_name(Isa isa) {
     switch (isa) {
         case Isa::Avx512: return "avx512";
+        case Isa::AvxVnni: return "avxvnni";
         case Isa::Avx2: return "avx2";
         default: return "scalar";
     }
@@ -103,8 +118,9 @@ std::string describe_cpu() {
       << "avx512dq:     " << yn(f.avx512dq) << "\n"
       << "avx512_bf16:  " << yn(f.avx512_bf16) << "\n"
       << "avx512_vnni:  " << yn(f.avx512_vnni) << "\n"
+      << "avx_vnni:     " << yn(f.avx_vnni) << "\n"
       << "best isa:     " << isa_name(best_supported_isa()) << "\n"
-      << "active isa:   " << isa_name(active_isa()) << "  (EXOT_ISA=scalar|avx2|avx512 lowers it)\n";
+      << "active isa:   " << isa_name(active_isa_level()) << "  (EXOT_ISA=scalar|avx2|avxvnni|avx512 lowers it)\n";
     return o.str();
 }
 

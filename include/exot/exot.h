@@ -69,7 +69,10 @@ struct Options {
 // The arithmetic of the network. FP32 (the default) reproduces the reference's rounding; BF16
 // holds the weights in bfloat16 and rounds the activations entering each convolution and
 // linear layer to it, with fp32 sums (about twice as fast; needs a CPU with AVX512_BF16).
-enum class Precision { FP32, BF16 };
+// INT8 quantises the convolution and linear weights per output channel and the activations
+// entering them per row at run time (no calibration step), with exact int32 sums; it runs on
+// AVX512_VNNI, AVX-VNNI, AVX2 and portable kernels (at the AVX-512 level it needs AVX512_VNNI).
+enum class Precision { FP32, BF16, INT8 };
 
 // Loaded, packed weights. Immutable once loaded: any number of Trackers, in any threads,
 // share one Model.

@@ -83,8 +83,9 @@ ConvPath row_path(const Conv2dShape& s) {
 }
 
 // bf16 weights take the tap path too (from a bf16 copy of the padded input) when the
-// AVX512_BF16 kernel runs; the portable bf16 kernel keeps the staged rows.
+// AVX512_BF16 kernel runs; the portable bf16 kernel keeps the staged rows, and so does int8.
 ConvPath conv_path(const Conv2dLayer& c) {
+    if (c.w.int8()) return row_path(c.s);   // the int8 GEMM quantises the rows it stages
     if (c.w.bf16() ? bf16_available() && taps_fit(c.s, true) : taps_fit(c.s, false)) return ConvPath::Taps;
     return row_path(c.s);
 }

@@ -8,6 +8,7 @@
 #include "engine/scratch.h"
 #include "kernels/gemm/gemm_bf16.h"
 #include "kernels/gemm/gemm_driver.h"
+#include "kernels/gemm/gemm_int8.h"
 #include "kernels/gemm/gemm_fp32_traits.h"
 #include "kernels/gemm/gemm_pack.h"
 
@@ -46,6 +47,7 @@ void packed_impl(int64_t M, const float* A, int64_t lda, const PackedMatrix& B, 
     if (M > 0 && B.n() > 0 && B.k() > 0 && (!A || lda < B.k()))
         throw std::invalid_argument("gemm_packed: null A or lda < K");
     if (B.bf16()) return gemm_bf16_packed(M, A, lda, *B.bf16(), C, ldc, ep, threads);
+    if (B.int8()) return gemm_int8_packed(M, A, lda, *B.int8(), C, ldc, ep, threads);
     Problem p = problem(M, B, C, ldc, ep);
     p.A = A;
     p.lda = lda;
@@ -101,6 +103,7 @@ void gemm_packed_rows(int64_t M, const GemmRowFill& fill, const PackedMatrix& B,
     if (!fill) throw std::invalid_argument("gemm_packed_rows: empty fill function");
     check_packed_args(M, B, C, ldc, ep);
     if (B.bf16()) return gemm_bf16_packed_rows(M, fill, *B.bf16(), C, ldc, ep);
+    if (B.int8()) return gemm_int8_packed_rows(M, fill, *B.int8(), C, ldc, ep);
     Problem p = problem(M, B, C, ldc, ep);
     p.fill = &fill;
     gemm_detail::run_gemm(p, true);
@@ -109,6 +112,7 @@ void gemm_packed_rows(int64_t M, const GemmRowFill& fill, const PackedMatrix& B,
 bool gemm_residual_may_be_output(const PackedMatrix& B, const GemmEpilogue& ep, int64_t ldc) {
     if (ep.ldr != ldc) return false;
     if (B.bf16()) return gemm_bf16_residual_may_be_output(*B.bf16(), ep);
+    if (B.int8()) return gemm_int8_residual_may_be_output(*B.int8(), ep);
     return gemm_detail::residual_may_be_output(problem(0, B, nullptr, ldc, ep));
 }
 
@@ -116,6 +120,7 @@ void gemm_packed_direct_conv(const DirectConvA& a, const PackedMatrix& B, float*
                              const GemmEpilogue& ep) {
     const int64_t M = static_cast<int64_t>(a.Ho) * a.Wo;
     if (B.bf16()) return gemm_bf16_direct_conv(a, *B.bf16(), C, ldc, ep);
+    if (B.int8()) throw std::invalid_argument("gemm_packed_direct_conv: int8 weights take the row paths");
     check_packed_args(M, B, C, ldc, ep);
     if (!a.in || !a.seg_offsets || a.seg_len <= 0 || B.k() % a.seg_len != 0 || a.stride <= 0 || a.cin <= 0)
         throw std::invalid_argument("gemm_packed_direct_conv: invalid input description");

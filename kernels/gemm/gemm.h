@@ -26,6 +26,7 @@
 namespace exot {
 
 struct PackedBf16;   // kernels/gemm/gemm_bf16.h
+struct PackedInt8;   // kernels/gemm/gemm_int8.h
 
 // Applied to the product in this order: + bias[n], + residual[m*ldr + n], relu (with
 // post_scale: + bias, * post_scale, + post_shift, + residual, relu). The bias joins the first
@@ -85,10 +86,17 @@ public:
         bf16_ = std::move(b);
         if (bf16_) data_.reset();
     }
+    // The same for int8 weights (convert_to_int8, kernels/gemm/gemm_int8.h).
+    const PackedInt8* int8() const { return int8_.get(); }
+    void set_int8(std::shared_ptr<const PackedInt8> q) {
+        int8_ = std::move(q);
+        if (int8_) data_.reset();
+    }
 
 private:
     AlignedPtr data_;
     std::shared_ptr<const PackedBf16> bf16_;
+    std::shared_ptr<const PackedInt8> int8_;
     int64_t n_ = 0, k_ = 0;
     Isa isa_ = Isa::Scalar;
     int width_ = 16;

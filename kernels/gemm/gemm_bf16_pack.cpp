@@ -52,6 +52,7 @@ PackedBf16::PackedBf16(int64_t k_, int64_t n_) : k(k_), n(n_), k_pairs((k_ + 1) 
 
 std::vector<float> unpack_kn(const PackedMatrix& m) {
     if (m.bf16()) throw std::invalid_argument("unpack_kn: the matrix is already bf16");
+    if (m.int8()) throw std::invalid_argument("unpack_kn: the matrix is already int8");
     const int64_t K = m.k(), N = m.n();
     const int w = m.panel_width();
     std::vector<float> b(static_cast<size_t>(K * N));

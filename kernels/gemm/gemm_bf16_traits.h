@@ -22,6 +22,7 @@ struct Bf16Gemm {
     using Kernel = Bf16Kernel;
     static constexpr int kKPerWord = 2;
     static constexpr bool kFixedKBlocks = false;
+    static constexpr bool kRowScales = false;
     static constexpr bool kAInPlace = false;
 
     static Kernel kernel(Isa, int) { return bf16_available() ? gemm_bf16_kernel_avx512() : gemm_bf16_kernel_portable(); }

@@ -21,6 +21,7 @@ struct Fp32Gemm {
     using Kernel = GemmKernel;
     static constexpr int kKPerWord = 1;
     static constexpr bool kFixedKBlocks = true;
+    static constexpr bool kRowScales = false;
     static constexpr bool kAInPlace = true;
 
     // The best kernel that both the CPU (within the ISA limit) and the panel width allow.

@@ -54,10 +54,35 @@ void bf16_tile(const Bf16Tile& t) {
     store_tile_generic(&acc[0][0], w, t);
 }
 
+// int8: the exact integer sums of vpdpbusd, then the dequantisation of gemm_tile.h's Int8Tile.
+void int8_tile(const Int8Tile& t) {
+    constexpr int kMaxWidth = 32;
+    int32_t acc[kPortableMr][kMaxWidth] = {};
+    const U8Quad* a = t.a;
+    for (int64_t q = 0; q < t.kc; ++q) {
+        const uint32_t* b = t.b + q * t.b_stride;
+        for (int r = 0; r < t.mr; ++r) {
+            const uint32_t av = a[r * t.lda + q];
+            for (int j = 0; j < t.nr; ++j) {
+                int32_t s = 0;
+                for (int i = 0; i < 4; ++i)
+                    s += static_cast<int32_t>((av >> (8 * i)) & 0xFFu) * static_cast<int8_t>(static_cast<uint8_t>(b[j] >> (8 * i)));
+                acc[r][j] += s;
+            }
+        }
+    }
+    float v[kPortableMr][kMaxWidth] = {};
+    for (int r = 0; r < t.mr; ++r)
+        for (int j = 0; j < t.nr; ++j)
+            v[r][j] = static_cast<float>(acc[r][j] - (t.b_comp ? t.b_comp[j] : 0)) * (t.a_scale[r] * t.b_scale[j]);
+    store_tile_generic(&v[0][0], kMaxWidth, t);
+}
+
 }  // namespace
 
 GemmKernel gemm_kernel_portable() { return GemmKernel{kPortableMr, 16, &fp32_tile}; }
 Bf16Kernel gemm_bf16_kernel_portable() { return Bf16Kernel{kPortableMr, PackedBf16::kWidth, &bf16_tile}; }
+Int8Kernel gemm_int8_kernel_portable() { return Int8Kernel{kPortableMr, 16, &int8_tile}; }
 
 }  // namespace gemm_detail
 }  // namespace exot

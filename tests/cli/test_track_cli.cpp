@@ -223,7 +223,7 @@ TEST_CASE("--precision: bf16 never falls back silently; a bad value is a usage e
     std::string out, err;
     CHECK(run_split(track_cmd("--frames " + quoted(demo_clip_dir()) + " --jsonl --max-frames 2 --precision fp16"), &out,
                     &err) == 2);
-    CHECK(contains(err, "--precision must be fp32 or bf16"));
+    CHECK(contains(err, "--precision must be fp32, bf16 or int8"));
     // With the ISA limited to AVX2 the bf16 kernels are unavailable on every CPU: an error naming why.
     CHECK(run_split("EXOT_ISA=avx2 " +
                         track_cmd("--frames " + quoted(demo_clip_dir()) + " --jsonl --max-frames 2 --precision bf16"),

@@ -59,10 +59,22 @@ Model::~Model() = default;
 
 std::shared_ptr<const Model> Model::load(const std::string& path) { return load(path, Precision::FP32); }
 
+namespace {
+
+exot::Precision internal_precision(Precision p) {
+    switch (p) {
+        case Precision::BF16: return exot::Precision::BF16;
+        case Precision::INT8: return exot::Precision::INT8;
+        default: return exot::Precision::FP32;
+    }
+}
+
+}  // namespace
+
 std::shared_ptr<const Model> Model::load(const std::string& path, Precision precision) {
     auto impl = std::make_unique<Impl>();
     try {
-        impl->weights = ExotWeights::load(path, precision == Precision::BF16 ? exot::Precision::BF16 : exot::Precision::FP32);
+        impl->weights = ExotWeights::load(path, internal_precision(precision));
     } catch (const std::runtime_error&) {
         throw;
     } catch (const std::exception& e) {
@@ -79,7 +91,11 @@ int Model::default_exit_window() const { return impl_->weights->cfg.exit_window;
 double Model::default_exit_threshold() const { return impl_->weights->cfg.exit_threshold; }
 
 Precision Model::precision() const {
-    return impl_->weights->precision == exot::Precision::BF16 ? Precision::BF16 : Precision::FP32;
+    switch (impl_->weights->precision) {
+        case exot::Precision::BF16: return Precision::BF16;
+        case exot::Precision::INT8: return Precision::INT8;
+        default: return Precision::FP32;
+    }
 }
 
 std::string Model::describe() const {

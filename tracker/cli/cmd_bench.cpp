@@ -22,7 +22,7 @@ namespace {
 
 const char* kBenchUsage =
     "usage: exot bench --weights W.exot [--frames DIR] [--threads N] [--frames-count N] [--json FILE]\n"
-    "                  [--isa avx512|avx2|scalar] [--precision fp32|bf16] [--no-baseline] [--nodes] [--trackers T]\n"
+    "                  [--isa avx512|avxvnni|avx2|scalar] [--precision fp32|bf16|int8] [--no-baseline] [--nodes] [--trackers T]\n"
     "DIR defaults to data/demo_clip (the bundled clip); frames are cycled if N exceeds them.\n"
     "--no-baseline skips the OpenBLAS baseline run; --nodes prints every conv and GEMM node.\n"
     "--trackers T also measures T trackers side by side (1 thread each, one model) against one alone.";
@@ -41,15 +41,13 @@ int cmd_bench(int argc, char** argv) {
     const int threads = a.integer("threads", default_threads(), 1, 256);
     const int count = a.integer("frames-count", 40, 1, 1000000);
     const int side_by_side = a.has("trackers") ? a.integer("trackers", 2, 2, 64) : 0;
-    const std::string precision = a.str("precision", "fp32");
-    Precision prec;
-    if (!parse_precision(precision, &prec)) throw UsageError("--precision must be fp32 or bf16");
     if (a.has("isa")) {
         Isa isa;
-        if (!parse_isa(a.str("isa"), &isa)) throw UsageError("--isa must be avx512, avx2 or scalar");
+        if (!parse_isa(a.str("isa"), &isa)) throw UsageError("--isa must be avx512, avxvnni, avx2 or scalar");
         if (!set_isa_limit(isa)) throw UsageError(std::string("this CPU has no ") + a.str("isa"));
     }
-    require_precision(prec);
+    const Precision prec = precision_option(a);
+    const std::string precision = precision_name(prec);
     set_num_threads(threads);
     const std::vector<std::string> paths = list_frames(dir);
     std::vector<Image> frames;
@@ -57,11 +55,13 @@ int cmd_bench(int argc, char** argv) {
     const Box init = read_init_file(dir);
 
     std::printf("exot bench: %s, %d threads, isa %s, precision %s, %d timed frames from %s\n", weights_path.c_str(),
-                threads, isa_name(active_isa()), precision.c_str(), count, dir.c_str());
+                threads, isa_name(active_isa_level()), precision.c_str(), count, dir.c_str());
     const PeakGflops peak = measure_peak_gflops(threads, prec);
     std::printf("FMA peak (register-only loop, %d threads): avx512 %.1f GFLOP/s, avx2 %.1f GFLOP/s, "
-                "avx512_bf16 vdpbf16ps %.1f GFLOP/s; using %.1f\n",
-                threads, peak.avx512, peak.avx2, peak.bf16, peak.used);
+                "avx512_bf16 vdpbf16ps %.1f GFLOP/s; int8 peak: vpdpbusd zmm %.1f GOP/s, vpdpbusd ymm %.1f GOP/s, "
+                "vpmaddubsw %.1f GOP/s; using %.1f\n",
+                threads, peak.avx512, peak.avx2, peak.bf16, peak.int8_avx512, peak.int8_avxvnni, peak.int8_avx2,
+                peak.used);
 
     FrameBenchSettings settings;
     settings.weights_path = weights_path;

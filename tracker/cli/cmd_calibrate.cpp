@@ -20,6 +20,7 @@ namespace {
 const char* kCalibrateUsage =
     "usage: exot calibrate --weights W.exot --data DIR [--data DIR ...] [--epsilons E1,E2,...] [--halve]\n"
     "                      [--exit-window W] [--exit-hold 0|1] [--out options.txt] [--threads N]\n"
+    "                      [--precision fp32|bf16|int8]\n"
     "\n"
     "Each DIR is a sequence folder (frames in DIR/img/ or DIR itself, one x,y,w,h line per frame in\n"
     "groundtruth_rect.txt or groundtruth.txt; w or h <= 0, -1,-1,-1,-1 or NaN = target absent) or a\n"
@@ -53,7 +54,7 @@ std::string fmt(double v, const char* f = "%.4f") {
 }  // namespace
 
 int cmd_calibrate(int argc, char** argv) {
-    CliArgs a(argc, argv, {"weights", "data", "epsilons", "exit-window", "exit-hold", "out", "threads"}, {"halve", "help"});
+    CliArgs a(argc, argv, {"weights", "data", "epsilons", "exit-window", "exit-hold", "out", "threads", "precision"}, {"halve", "help"});
     if (a.flag("help")) {
         std::puts(kCalibrateUsage);
         return 0;
@@ -79,7 +80,7 @@ int cmd_calibrate(int argc, char** argv) {
     std::vector<Sequence> seqs;
     for (const std::string& d : data)
         for (Sequence& s : read_dataset(d)) seqs.push_back(std::move(s));
-    const auto weights = ExotWeights::load(weights_path);
+    const auto weights = ExotWeights::load(weights_path, precision_option(a));
     const int window = window_opt >= 1 ? window_opt : weights->cfg.exit_window;
 
     EpsilonPasses passes(weights, weights_path, seqs, window, hold);

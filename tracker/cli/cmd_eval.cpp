@@ -30,7 +30,7 @@ const char* kEvalUsage =
     "usage: exot eval --weights W.exot --dataset trek150|rmot --root DIR --out DIR [--sequences LIST]\n"
     "                 [--jobs N] [--json FILE] [--upstream-compatible] [--threads N] [--config OPTIONS.txt]\n"
     "                 [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--exit-hold 0|1] [--no-odin]\n"
-    "                 [--no-plots] [--resume]\n"
+    "                 [--no-plots] [--resume] [--precision fp32|bf16|int8]\n"
     "\n"
     "Tracks every sequence from its first visible ground-truth box and writes, per sequence,\n"
     "OUT/<seq>.txt (x,y,w,h per frame), OUT/<seq>_scores.txt (conf,score,score_perturbed,score_avg,exit\n"
@@ -51,7 +51,7 @@ const char* kEvalUsage =
 int cmd_eval(int argc, char** argv) {
     CliArgs a(argc, argv,
               {"weights", "dataset", "root", "out", "sequences", "jobs", "json", "threads", "config", "epsilon",
-               "exit-window", "exit-threshold", "exit-hold", "progress-file"},
+               "exit-window", "exit-threshold", "exit-hold", "progress-file", "precision"},
               {"upstream-compatible", "no-plots", "no-odin", "resume", "child", "help"});
     if (a.flag("help")) {
         std::puts(kEvalUsage);
@@ -69,6 +69,7 @@ int cmd_eval(int argc, char** argv) {
     const int jobs = a.integer("jobs", 1, 1, 256);
     const int threads = a.integer("threads", default_threads(), 1, 256);
     const TrackerOptions opt = tracker_options(a);
+    const Precision precision = precision_option(a);
     const bool upstream = a.flag("upstream-compatible"), child = a.flag("child");
 
     std::vector<DatasetSplit> splits = read_benchmark(bench, root);
@@ -86,7 +87,7 @@ int cmd_eval(int argc, char** argv) {
 
     if (child) {
         set_num_threads(threads);
-        run_jobs_in_process(ExotWeights::load(weights_path), opt, work, a.str("progress-file"), false);
+        run_jobs_in_process(ExotWeights::load(weights_path, precision), opt, work, a.str("progress-file"), false);
         return 0;
     }
 
@@ -100,10 +101,10 @@ int cmd_eval(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     if (n_jobs <= 1) {
         set_num_threads(threads);
-        if (n_todo) run_jobs_in_process(ExotWeights::load(weights_path), opt, todo, "", true);
+        if (n_todo) run_jobs_in_process(ExotWeights::load(weights_path, precision), opt, todo, "", true);
     } else {
         std::vector<std::string> base = {"eval", "--weights", weights_path, "--dataset", benchmark_name(bench)};
-        for (const char* k : {"config", "epsilon", "exit-window", "exit-threshold", "exit-hold"})
+        for (const char* k : {"config", "epsilon", "exit-window", "exit-threshold", "exit-hold", "precision"})
             if (a.has(k)) base.push_back(std::string("--") + k), base.push_back(a.str(k));
         if (a.flag("no-odin")) base.push_back("--no-odin");
         run_jobs_in_children(base, todo, n_jobs, threads, out);

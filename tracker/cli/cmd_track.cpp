@@ -26,7 +26,7 @@ const char* kTrackUsage =
     "                  [--out results.tsv] [--jsonl] [--visualize OUT_DIR|OUT.mp4|OUT.avi] [--max-frames N]\n"
     "                  [--threads N] [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--exit-hold 0|1]\n"
     "                  [--no-odin]\n"
-    "                  [--config OPTIONS.txt] [--dump DIR] [--replay REF.tsv] [--precision fp32|bf16] [--quiet]\n"
+    "                  [--config OPTIONS.txt] [--dump DIR] [--replay REF.tsv] [--precision fp32|bf16|int8] [--quiet]\n"
     "--frames takes a folder of PNG/JPEG frames (name order; --init defaults to DIR/init.txt), a\n"
     "sequence folder in the TREK-150 layout (DIR/img/, DIR/groundtruth_rect.txt: --init defaults to\n"
     "its first box) or a video file (dynamic build only); --camera N reads /dev/videoN until\n"
@@ -39,7 +39,9 @@ const char* kTrackUsage =
     "--exit-hold 1 keeps the search region where the target was last seen on frames scored below\n"
     "the exit threshold (the file's exit_hold key is the default; upstream EXOT has no hold).\n"
     "--precision bf16 runs the convolutions and linear layers on bf16 weights and activations with\n"
-    "fp32 sums (AVX512_BF16 only; an error elsewhere); fp32, the default, is the parity mode.";
+    "fp32 sums (AVX512_BF16 only; an error elsewhere); --precision int8 quantises their weights per\n"
+    "output channel and their inputs per row at run time, with int32 sums (AVX512_VNNI, AVX-VNNI, AVX2\n"
+    "or portable kernels, see README, Precision); fp32, the default, is the parity mode.";
 
 volatile std::sig_atomic_t g_stop = 0;
 extern "C" void on_interrupt(int) { g_stop = 1; }
@@ -56,10 +58,7 @@ int cmd_track(int argc, char** argv) {
         return 0;
     }
     const std::string weights = a.required("weights");
-    Precision precision = Precision::FP32;
-    if (a.has("precision") && !parse_precision(a.str("precision"), &precision))
-        throw UsageError("--precision must be fp32 or bf16");
-    require_precision(precision);   // before opening the source
+    const Precision precision = precision_option(a);   // before opening the source
     if (a.has("frames") == a.has("camera")) throw UsageError("give exactly one of --frames DIR|VIDEO and --camera N");
     const bool jsonl = a.flag("jsonl");
     if (!a.has("out") && !jsonl && !a.has("visualize"))

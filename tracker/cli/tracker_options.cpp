@@ -57,4 +57,12 @@ Box initial_box(const CliArgs& a, const std::string& sequence_dir, const std::st
     throw UsageError("--init x,y,w,h is required for a video or a camera");
 }
 
+Precision precision_option(const CliArgs& a) {
+    Precision p = Precision::FP32;
+    if (a.has("precision") && !parse_precision(a.str("precision"), &p))
+        throw UsageError("--precision must be fp32, bf16 or int8");
+    require_precision(p);
+    return p;
+}
+
 }  // namespace exot

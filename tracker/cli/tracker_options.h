@@ -13,6 +13,10 @@ namespace exot {
 // --config FILE (an options file, tracker/io/options_file.h), then --epsilon, --exit-window,
 // --exit-threshold, --no-odin, which override the file's values.
 TrackerOptions tracker_options(const CliArgs& a);
+
+// --precision fp32|bf16|int8 (fp32 when absent; anything else a usage error), checked against
+// this CPU and the active ISA (require_precision: an error naming what is missing).
+Precision precision_option(const CliArgs& a);
 int default_threads();
 // "x,y,w,h" -> Box; UsageError for anything but 4 finite numbers with w, h > 0.
 Box parse_box(const std::string& s, const std::string& what);

@@ -26,6 +26,7 @@ std::shared_ptr<const ExotWeights> ExotWeights::load(std::shared_ptr<const Weigh
     if (w->cfg.ood_head) w->ood = load_ood_head(*file, w->cfg, w->store);
     w->precision = precision;
     if (precision == Precision::BF16) convert_to_bf16(w->store);
+    if (precision == Precision::INT8) convert_to_int8(w->store);
     return w;
 }
 

@@ -1,6 +1,10 @@
 // The arithmetic the network's weights are prepared for: fp32 (the default, the parity mode that
-// reproduces PyTorch's rounding) or bf16 (weights held in bfloat16, activations rounded to bf16 as
-// each GEMM stages them, sums and everything outside the GEMMs in fp32; needs AVX512_BF16).
+// reproduces PyTorch's rounding), bf16 (weights held in bfloat16, activations rounded to bf16 as
+// each GEMM stages them, sums and everything outside the GEMMs in fp32; needs AVX512_BF16) or
+// int8 (convolution and linear weights quantised per output channel after the batch norms are
+// folded, activations quantised per row at run time, int32 sums dequantised in the GEMM's
+// epilogue; attention, layer norm, soft-argmax, the ODIN input gradient and the exit decision
+// stay fp32; kernels for AVX512_VNNI, AVX-VNNI, AVX2 and a portable one).
 #pragma once
 
 #include <string>
@@ -9,17 +13,20 @@ namespace exot {
 
 struct LayerStore;
 
-enum class Precision { FP32, BF16 };
+enum class Precision { FP32, BF16, INT8 };
 
 bool parse_precision(const std::string& s, Precision* out);
 const char* precision_name(Precision p);
 
-// Throws std::runtime_error with the reason when this CPU (and the active ISA) cannot run p.
+// Throws std::runtime_error with the reason when this CPU (and the active ISA) cannot run p,
+// naming the ISA and what the CPU lacks.
 void require_precision(Precision p);
 
 // Switches every convolution and packed matrix of the store to bf16 (after the model is built,
 // before any graph runs). The input-gradient convolutions of the ODIN step stay fp32: only the
 // sign of the gradient is used, and bf16 would flip the sign of its small components.
 void convert_to_bf16(LayerStore& store);
+// The same to int8 (the ODIN input gradient keeps its own fp32 weights, as with bf16).
+void convert_to_int8(LayerStore& store);
 
 }  // namespace exot

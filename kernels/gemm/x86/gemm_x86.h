@@ -13,6 +13,13 @@ namespace gemm_detail {
 GemmKernel gemm_kernel_avx512();        // 14 x 32, needs panels of 32 (gemm_avx512.cpp)
 GemmKernel gemm_kernel_avx2();          // 6 x 16, any panel width that is a multiple of 16 (gemm_avx2.cpp)
 Bf16Kernel gemm_bf16_kernel_avx512();   // 14 x 32, vdpbf16ps (gemm_bf16_avx512.cpp)
+Int8Kernel gemm_int8_kernel_avx512();   // 14 x 32, AVX512_VNNI vpdpbusd zmm (gemm_int8_avx512.cpp)
+Int8Kernel gemm_int8_kernel_avxvnni();  // 6 x 16, AVX-VNNI {vex} vpdpbusd ymm (gemm_int8_avxvnni.cpp)
+Int8Kernel gemm_int8_kernel_avx2();     // 4 x 16, vpmaddubsw + vpmaddwd, 7-bit weights (gemm_int8_avx2.cpp)
+
+// int8_quantize_rows (gemm_int8.h) with AVX2 (gemm_int8_avx2.cpp).
+void int8_quantize_rows_avx2(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,
+                             float* scales);
 
 // AVX512_BF16 conversion of rows (see bf16_convert_rows in gemm_bf16.h).
 void bf16_convert_rows_avx512(const float* src, int64_t lds, int64_t rows, int64_t K, uint16_t* dst, int64_t ldd);

@@ -1,0 +1,89 @@
+// int8 GEMM: weights (B) quantised once, symmetric per output column (scale = max |column| /
+// qmax); activations (A) quantised per row when a task stages them (dynamic: scale = max |row| /
+// 127, stored as uint8 = q + 128), products summed exactly in int32, and dequantised in the
+// kernel's store (the accumulator, less 128 times B's column sum, times the row and column
+// scales) before the fp32 epilogue (bias, batch norm, residual, relu).
+//
+// Why dynamic per-row activation scales: they need no calibration frames and no extra step
+// from the user, they follow each token's (and each pixel patch's) own range, so one outlier
+// row costs no resolution elsewhere, and they are computed in the pass that converts the rows
+// anyway (one max per row).
+//
+// Layout (vpdpbusd): B in column panels of `width` (32 for the AVX-512 VNNI kernel, 16 for the
+// 256-bit ones and the portable kernel), one 32-bit word per (k quad, column) holding that
+// column's 4 consecutive k (lowest byte = lowest k); K padded to a multiple of 4 with zeros.
+// An A word is 4 consecutive k of a row, broadcast to all lanes.
+//
+// Kernels, chosen at run time by active_isa_level() and the level the weights were packed for:
+//   avx512   AVX512_VNNI vpdpbusd zmm, 14 x 32 (x86/gemm_int8_avx512.cpp)
+//   avxvnni  AVX-VNNI {vex} vpdpbusd ymm, 6 x 16 (x86/gemm_int8_avxvnni.cpp)
+//   avx2     vpmaddubsw + vpmaddwd, 4 x 16 (x86/gemm_int8_avx2.cpp). vpmaddubsw saturates its
+//            int16 pair sums, so weights packed for this level keep 7 bits (qmax 64: 2 * 255 *
+//            64 = 32640 fits) and its sums are exact too.
+//   scalar   the portable kernel (gemm_portable_kernels.cpp), the same integer sums in C++.
+// A matrix packed for another level stays usable: a level whose kernel cannot take it (the
+// AVX2 kernel and 8-bit weights, the AVX-512 kernel and 16-wide panels) runs the portable one.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "engine/cpu_features.h"
+#include "kernels/gemm/gemm.h"
+
+namespace exot {
+
+struct PackedInt8 {
+    int64_t k = 0, n = 0, k_quads = 0;
+    int width = 16;
+    Isa level = Isa::Scalar;   // the kernel level the panels and qmax were chosen for
+    int qmax = 127;            // weights in [-qmax, qmax]
+    AlignedPtr words;          // num_panels() * k_quads * width 32-bit words
+    std::vector<float> scale;  // [num_panels() * width], zero past n
+    std::vector<int32_t> comp; // [num_panels() * width]: 128 * sum_k q[k][n]
+
+    PackedInt8(int64_t k, int64_t n, Isa level);   // zero-filled
+    int64_t num_panels() const { return (n + width - 1) / width; }
+    const uint32_t* panel(int64_t j) const { return reinterpret_cast<const uint32_t*>(words.get()) + j * k_quads * width; }
+    uint32_t* panel(int64_t j) { return reinterpret_cast<uint32_t*>(words.get()) + j * k_quads * width; }
+    // The quantised weight B[k][n] (for references and tests).
+    int8_t q(int64_t kk, int64_t nn) const;
+};
+
+// The level the int8 kernels run at now: active_isa_level(), except that the AVX-512 level
+// without AVX512_VNNI has no int8 kernel (Isa::Scalar is returned then; require_precision
+// refuses that case before any weights are converted).
+Isa int8_kernel_level();
+// Panel width and weight range for weights packed at a level.
+int int8_panel_width(Isa level);
+int int8_weight_qmax(Isa level);
+
+// Row quantisation as the GEMM stages A: per row s = max |x| / 127, q = round_to_even(x * (127 /
+// max |x|)) + 128 as uint8, K padded with 128 (a zero) to a multiple of 4; scales[r] = s (0 for
+// an all-zero row, NaN for a row with a non-finite value, whose bytes are then 128). ldd in
+// bytes, a multiple of 4. SIMD when AVX2 is active; the same bytes as the plain loop.
+void int8_quantize_rows(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,
+                        float* scales);
+
+// B [K, N] (row stride ldb) quantised per column and packed for the current int8_kernel_level().
+PackedMatrix pack_weights_kn_int8(const float* b, int64_t K, int64_t N, int64_t ldb);
+// w [N, K] (a PyTorch Linear weight), as pack_weights.
+PackedMatrix pack_weights_int8(const float* w, int64_t N, int64_t K, int64_t ldw);
+// Replaces the fp32 panels of m by int8 ones (same matrix; a bf16 matrix is refused).
+void convert_to_int8(PackedMatrix& m);
+
+// The GEMMs of gemm.h on an int8 B (called by gemm_packed* for converted matrices). The epilogue
+// is gemm.h's, in fp32; k_block and k_first are ignored (the sums are exact integers).
+void gemm_int8_packed(int64_t M, const float* A, int64_t lda, const PackedInt8& B, float* C, int64_t ldc,
+                      const GemmEpilogue& ep, bool allow_threads = true);
+void gemm_int8_packed_rows(int64_t M, const GemmRowFill& fill, const PackedInt8& B, float* C, int64_t ldc,
+                           const GemmEpilogue& ep);
+bool gemm_int8_residual_may_be_output(const PackedInt8& B, const GemmEpilogue& ep);
+
+// Test reference: A quantised by int8_quantize_rows, B's quantised values and scales from the
+// packed matrix, integer sums, the kernels' dequantisation formula, then the epilogue in the
+// documented order (a single K block).
+void gemm_int8_reference(int64_t M, const float* A, int64_t lda, const PackedInt8& B, float* C, int64_t ldc,
+                         const GemmEpilogue& ep);
+
+}  // namespace exot

@@ -1,0 +1,116 @@
+// int8 quantisation and packing: the kernel level, A's row quantisation, B's per-column
+// symmetric quantisation into vpdpbusd panels (gemm_int8.h).
+#include "kernels/gemm/gemm_int8.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <stdexcept>
+
+#include "kernels/gemm/gemm_bf16.h"
+#include "kernels/gemm/x86/gemm_x86.h"
+
+namespace exot {
+
+Isa int8_kernel_level() {
+    const Isa level = active_isa_level();
+    if (level == Isa::Avx512 && !cpu_features().avx512_vnni) return Isa::Scalar;
+    return level;
+}
+
+int int8_panel_width(Isa level) { return level == Isa::Avx512 ? 32 : 16; }
+int int8_weight_qmax(Isa level) { return level == Isa::Avx2 ? 64 : 127; }
+
+PackedInt8::PackedInt8(int64_t k_, int64_t n_, Isa level_)
+    : k(k_), n(n_), k_quads((k_ + 3) / 4), width(int8_panel_width(level_)), level(level_), qmax(int8_weight_qmax(level_)) {
+    if (k_ < 0 || n_ < 0) throw std::invalid_argument("PackedInt8: negative dimension");
+    const size_t count = static_cast<size_t>(num_panels() * k_quads * width);
+    words = aligned_alloc_floats(std::max<size_t>(count, 1));
+    std::memset(words.get(), 0, std::max<size_t>(count, 1) * sizeof(float));
+    scale.assign(static_cast<size_t>(num_panels() * width), 0.f);
+    comp.assign(static_cast<size_t>(num_panels() * width), 0);
+}
+
+int8_t PackedInt8::q(int64_t kk, int64_t nn) const {
+    const uint32_t w = panel(nn / width)[(kk / 4) * width + nn % width];
+    return static_cast<int8_t>(static_cast<uint8_t>(w >> (8 * (kk % 4))));
+}
+
+namespace {
+
+void quantize_row_plain(const float* s, int64_t K, uint8_t* d, float* scale) {
+    float amax = 0.f;
+    bool finite = true;
+    for (int64_t k = 0; k < K; ++k) {
+        if (!std::isfinite(s[k])) finite = false;
+        amax = std::max(amax, std::abs(s[k]));
+    }
+    const int64_t padded = (K + 3) / 4 * 4;
+    if (!finite || amax == 0.f) {
+        std::memset(d, 128, static_cast<size_t>(padded));
+        *scale = finite ? 0.f : std::nanf("");
+        return;
+    }
+    const float inv = 127.f / amax;
+    for (int64_t k = 0; k < K; ++k) {
+        const float q = std::nearbyint(s[k] * inv);   // to nearest even (the default rounding)
+        d[k] = static_cast<uint8_t>(static_cast<int>(std::min(127.f, std::max(-127.f, q))) + 128);
+    }
+    for (int64_t k = K; k < padded; ++k) d[k] = 128;
+    *scale = amax / 127.f;
+}
+
+}  // namespace
+
+void int8_quantize_rows(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,
+                        float* scales) {
+    if (active_isa() != Isa::Scalar) return gemm_detail::int8_quantize_rows_avx2(src, lds, rows, K, dst, ldd, scales);
+    for (int64_t r = 0; r < rows; ++r) quantize_row_plain(src + r * lds, K, dst + r * ldd, scales + r);
+}
+
+PackedMatrix pack_weights_kn_int8(const float* b, int64_t K, int64_t N, int64_t ldb) {
+    if (K < 0 || N < 0) throw std::invalid_argument("pack_weights_kn_int8: negative dimension");
+    if (N > 0 && K > 0 && (b == nullptr || ldb < N)) throw std::invalid_argument("pack_weights_kn_int8: null matrix or ldb < N");
+    // 255 * 127 per product: longer sums could overflow the int32 accumulators.
+    if (K > 65536) throw std::invalid_argument("pack_weights_kn_int8: K above 65536 could overflow the int32 sums");
+    auto p = std::make_shared<PackedInt8>(K, N, int8_kernel_level());
+    const int w = p->width;
+    const float qmax = static_cast<float>(p->qmax);
+    for (int64_t n = 0; n < N; ++n) {
+        float amax = 0.f;
+        for (int64_t k = 0; k < K; ++k) {
+            const float v = b[k * ldb + n];
+            if (!std::isfinite(v)) throw std::invalid_argument("pack_weights_kn_int8: a weight is not finite");
+            amax = std::max(amax, std::abs(v));
+        }
+        const float inv = amax > 0.f ? qmax / amax : 0.f;
+        uint32_t* col = p->panel(n / w) + n % w;
+        int32_t sum = 0;
+        for (int64_t k = 0; k < K; ++k) {
+            const int q = static_cast<int>(std::min(qmax, std::max(-qmax, std::nearbyint(b[k * ldb + n] * inv))));
+            sum += q;
+            col[(k / 4) * w] |= static_cast<uint32_t>(static_cast<uint8_t>(static_cast<int8_t>(q))) << (8 * (k % 4));
+        }
+        p->scale[static_cast<size_t>(n)] = amax / qmax;
+        p->comp[static_cast<size_t>(n)] = 128 * sum;
+    }
+    PackedMatrix m(K, N, Isa::Scalar);   // a shell: set_int8 releases its fp32 storage
+    m.set_int8(std::move(p));
+    return m;
+}
+
+void convert_to_int8(PackedMatrix& m) {
+    if (m.int8()) return;
+    if (m.bf16()) throw std::invalid_argument("convert_to_int8: the matrix is bf16");
+    const std::vector<float> b = unpack_kn(m);
+    m = pack_weights_kn_int8(b.data(), m.k(), m.n(), m.n());
+}
+
+PackedMatrix pack_weights_int8(const float* w, int64_t N, int64_t K, int64_t ldw) {
+    PackedMatrix m = pack_weights(w, N, K, ldw);
+    convert_to_int8(m);
+    return m;
+}
+
+}  // namespace exot

@@ -1,0 +1,46 @@
+// The int8 kernel traits of the GEMM driver (gemm_driver.h): each task quantises its A rows
+// (int8_quantize_rows: uint8 quads and one scale per row, staged beside them), B in PackedInt8
+// panels, int32 sums that the kernel dequantises in its store; K blocks always the driver's own
+// (the sums are exact). Included only by baseline translation units.
+#pragma once
+
+#include <cstdint>
+
+#include "engine/cpu_features.h"
+#include "kernels/gemm/gemm_int8.h"
+#include "kernels/gemm/gemm_portable_kernels.h"
+#include "kernels/gemm/gemm_tile.h"
+#include "kernels/gemm/x86/gemm_x86.h"
+
+namespace exot {
+namespace gemm_detail {
+
+// The kernel for panels packed at `packed` (width, qmax) at the current level.
+Int8Kernel int8_kernel(Isa packed, int width, int qmax);
+
+struct Int8Gemm {
+    using AWord = uint32_t;   // 4 uint8 (read through U8Quad)
+    using BWord = uint32_t;
+    using Tile = Int8Tile;
+    using Kernel = Int8Kernel;
+    static constexpr int kKPerWord = 4;
+    static constexpr bool kFixedKBlocks = false;
+    static constexpr bool kAInPlace = false;
+    static constexpr bool kRowScales = true;
+
+    static Kernel kernel(Isa packed, int width) { return int8_kernel(packed, width, int8_weight_qmax(packed)); }
+    static const uint32_t* conv_input(const DirectConvA&) { return nullptr; }   // int8 takes the row paths
+
+    static int64_t staged_stride(int64_t words) {
+        int64_t ld = (words + 15) / 16 * 16;
+        if ((ld * 4) % 1024 == 0) ld += 16;
+        return ld;
+    }
+    static void convert_rows(const float* src, int64_t lds, int64_t rows, int64_t K, uint32_t* dst, int64_t ld,
+                             float* scales) {
+        int8_quantize_rows(src, lds, rows, K, reinterpret_cast<uint8_t*>(dst), 4 * ld, scales);
+    }
+};
+
+}  // namespace gemm_detail
+}  // namespace exot

@@ -1,0 +1,163 @@
+// AVX512_VNNI int8 GEMM microkernel: a 14 x 32 tile of int32 sums (28 zmm accumulators, 2 for
+// the B words, 1 for the broadcast A word). Per k quad: 2 aligned B loads, 14 broadcasts, 28
+// vpdpbusd (four multiply-adds per lane each). The store dequantises (Int8Tile, gemm_tile.h)
+// and then runs the fp32 tile's epilogue (gemm_tile_avx512.h).
+// GCC 12 reports its own _mm512_undefined_ps() inside the intrinsics as uninitialised.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
+
+#include <immintrin.h>
+
+#include "kernels/gemm/x86/gemm_tile_avx512.h"
+#include "kernels/gemm/x86/gemm_x86.h"
+
+namespace exot {
+namespace gemm_detail {
+namespace {
+
+// Row r from four bases (rows 0, 4, 7, 11) and the strides l and 3l: every broadcast is one
+// addressing mode, and the 14 row addresses need 6 registers instead of 14 (which spilled).
+inline const U8Quad* row_ptr(int r, const U8Quad* a0, const U8Quad* a4, const U8Quad* a7, const U8Quad* a11,
+                             int64_t l, int64_t l3) {
+    switch (r) {
+        case 0: return a0;
+        case 1: return a0 + l;
+        case 2: return a0 + 2 * l;
+        case 3: return a0 + l3;
+        case 4: return a4;
+        case 5: return a4 + l;
+        case 6: return a4 + 2 * l;
+        case 7: return a7;
+        case 8: return a7 + l;
+        case 9: return a7 + 2 * l;
+        case 10: return a7 + l3;
+        case 11: return a11;
+        case 12: return a11 + l;
+        default: return a11 + 2 * l;
+    }
+}
+
+inline __m512i bcast(const U8Quad* p) { return _mm512_set1_epi32(static_cast<int>(*p)); }
+
+// The int32 sums to floats: (acc - comp) * (a_scale[r] * b_scale), then the fp32 epilogue.
+template <int R>
+inline void finish(__m512i (&c0)[R], __m512i (&c1)[R], const Int8Tile& t) {
+    const __m512i comp0 = t.b_comp ? _mm512_loadu_si512(t.b_comp) : _mm512_setzero_si512();
+    const __m512i comp1 = t.b_comp ? _mm512_loadu_si512(t.b_comp + 16) : _mm512_setzero_si512();
+    const __m512 sb0 = _mm512_loadu_ps(t.b_scale), sb1 = _mm512_loadu_ps(t.b_scale + 16);
+    alignas(64) float acc[R * 32];
+#pragma GCC unroll 14
+    for (int r = 0; r < R; ++r) {
+        const __m512 sa = _mm512_set1_ps(t.a_scale[r]);
+        _mm512_store_ps(acc + r * 32, _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_sub_epi32(c0[r], comp0)), _mm512_mul_ps(sa, sb0)));
+        _mm512_store_ps(acc + r * 32 + 16,
+                        _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_sub_epi32(c1[r], comp1)), _mm512_mul_ps(sa, sb1)));
+    }
+    epilogue<R, true>(acc, t);
+}
+
+template <int R>
+void tile(const Int8Tile& t) {
+    __m512i c0[R], c1[R];
+#pragma GCC unroll 14
+    for (int r = 0; r < R; ++r) c0[r] = c1[r] = _mm512_setzero_si512();
+    const int64_t l = t.lda, l3 = 3 * l;
+    const U8Quad* a0 = t.a;
+    const U8Quad* a4 = t.a + (R > 4 ? 4 * l : 0);
+    const U8Quad* a7 = t.a + (R > 7 ? 7 * l : 0);
+    const U8Quad* a11 = t.a + (R > 11 ? 11 * l : 0);
+    const uint32_t* b = t.b;
+    for (int64_t q = 0; q < t.kc; ++q) {
+        const __m512i b0 = _mm512_load_si512(b);
+        const __m512i b1 = _mm512_load_si512(b + 16);
+#pragma GCC unroll 14
+        for (int r = 0; r < R; ++r) {
+            const __m512i av = bcast(row_ptr(r, a0, a4, a7, a11, l, l3));
+            c0[r] = _mm512_dpbusd_epi32(c0[r], av, b0);
+            c1[r] = _mm512_dpbusd_epi32(c1[r], av, b1);
+        }
+        ++a0;
+        ++a4;
+        ++a7;
+        ++a11;
+        b += kPanel;
+    }
+    finish<R>(c0, c1, t);
+}
+
+// 1-3 rows (the decoder's query, the OOD head's MLP): U independent accumulator sets over
+// consecutive k quads hide vpdpbusd's latency; integer sums, so the split changes nothing.
+template <int R, int U>
+void tile_short(const Int8Tile& t) {
+    __m512i c0[U][R], c1[U][R];
+#pragma GCC unroll 8
+    for (int u = 0; u < U; ++u)
+#pragma GCC unroll 3
+        for (int r = 0; r < R; ++r) c0[u][r] = c1[u][r] = _mm512_setzero_si512();
+    const U8Quad* a = t.a;
+    const int64_t lda = t.lda;
+    const uint32_t* b = t.b;
+    int64_t q = 0;
+    for (; q + U <= t.kc; q += U) {
+#pragma GCC unroll 8
+        for (int u = 0; u < U; ++u) {
+            const __m512i b0 = _mm512_load_si512(b + u * kPanel);
+            const __m512i b1 = _mm512_load_si512(b + u * kPanel + 16);
+#pragma GCC unroll 3
+            for (int r = 0; r < R; ++r) {
+                const __m512i av = bcast(a + r * lda + u);
+                c0[u][r] = _mm512_dpbusd_epi32(c0[u][r], av, b0);
+                c1[u][r] = _mm512_dpbusd_epi32(c1[u][r], av, b1);
+            }
+        }
+        a += U;
+        b += U * kPanel;
+    }
+    for (; q < t.kc; ++q) {
+        const __m512i b0 = _mm512_load_si512(b);
+        const __m512i b1 = _mm512_load_si512(b + 16);
+#pragma GCC unroll 3
+        for (int r = 0; r < R; ++r) {
+            const __m512i av = bcast(a + r * lda);
+            c0[0][r] = _mm512_dpbusd_epi32(c0[0][r], av, b0);
+            c1[0][r] = _mm512_dpbusd_epi32(c1[0][r], av, b1);
+        }
+        a += 1;
+        b += kPanel;
+    }
+#pragma GCC unroll 8
+    for (int u = 1; u < U; ++u)
+#pragma GCC unroll 3
+        for (int r = 0; r < R; ++r) {
+            c0[0][r] = _mm512_add_epi32(c0[0][r], c0[u][r]);
+            c1[0][r] = _mm512_add_epi32(c1[0][r], c1[u][r]);
+        }
+    finish<R>(c0[0], c1[0], t);
+}
+
+void run_tile(const Int8Tile& t) {
+    switch (t.mr) {
+        case 1: tile_short<1, 8>(t); break;
+        case 2: tile_short<2, 4>(t); break;
+        case 3: tile_short<3, 2>(t); break;
+        case 4: tile<4>(t); break;
+        case 5: tile<5>(t); break;
+        case 6: tile<6>(t); break;
+        case 7: tile<7>(t); break;
+        case 8: tile<8>(t); break;
+        case 9: tile<9>(t); break;
+        case 10: tile<10>(t); break;
+        case 11: tile<11>(t); break;
+        case 12: tile<12>(t); break;
+        case 13: tile<13>(t); break;
+        case 14: tile<14>(t); break;
+        default: break;
+    }
+}
+
+}  // namespace
+
+Int8Kernel gemm_int8_kernel_avx512() { return Int8Kernel{kMr, kPanel, &run_tile}; }
+
+}  // namespace gemm_detail
+}  // namespace exot

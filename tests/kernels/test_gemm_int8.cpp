@@ -1,0 +1,288 @@
+// The int8 GEMM (kernels/gemm/gemm_int8.h) against the plain reference on the same quantised
+// operands (exact integer sums, the same dequantisation): every kernel level this CPU has
+// (AVX512_VNNI, AVX-VNNI, AVX2 vpmaddubsw, portable), edge shapes (M, N, K off the tile and
+// panel sizes, K = 1..5, several K blocks), 1 and 2 threads, every epilogue, generated rows;
+// the row quantisation's SIMD and plain loops byte for byte; the quantisation error against
+// fp32; AVX2's 7-bit weights at the saturation bound.
+#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "engine/cpu_features.h"
+#include "engine/thread_pool.h"
+#include "kernels/gemm/gemm.h"
+#include "kernels/gemm/gemm_int8.h"
+#include "kernels/gemm/gemm_int8_traits.h"
+#include "kernels/gemm/gemm_portable_kernels.h"
+#include "kernels/gemm/x86/gemm_x86.h"
+#include "tests/support/kernel_checks.h"
+
+using namespace exot;
+
+namespace {
+
+using exot_test::RestoreRuntime;
+using exot_test::random_vec;
+
+// The int8 kernel levels this CPU can run (the ones it lacks reported).
+std::vector<Isa> int8_levels() {
+    std::vector<Isa> v{Isa::Scalar};
+    const CpuFeatures& f = cpu_features();
+    if (isa_supported(Isa::Avx2)) v.push_back(Isa::Avx2);
+    else MESSAGE("skipped the AVX2 int8 kernel: this CPU has no AVX2");
+    if (isa_supported(Isa::AvxVnni)) v.push_back(Isa::AvxVnni);
+    else MESSAGE("skipped the AVX-VNNI int8 kernel: this CPU has no AVX-VNNI");
+    if (isa_supported(Isa::Avx512) && f.avx512_vnni) v.push_back(Isa::Avx512);
+    else MESSAGE("skipped the AVX512_VNNI int8 kernel: this CPU has no AVX-512 VNNI");
+    return v;
+}
+
+// The kernel each level must pick for weights packed at that level.
+gemm_detail::Int8Kernel expected_kernel(Isa level) {
+    switch (level) {
+        case Isa::Avx512: return gemm_detail::gemm_int8_kernel_avx512();
+        case Isa::AvxVnni: return gemm_detail::gemm_int8_kernel_avxvnni();
+        case Isa::Avx2: return gemm_detail::gemm_int8_kernel_avx2();
+        default: return gemm_detail::gemm_int8_kernel_portable();
+    }
+}
+
+// The kernels and the reference differ only in the fp32 epilogue (fused or not) and, with
+// several K blocks, in the fp32 sum of the blocks' dequantised parts.
+void expect_close(const std::vector<float>& got, const std::vector<float>& ref, int64_t M, int64_t N, int64_t ld,
+                  const std::string& what) {
+    double max_ref = 1.0, max_diff = 0.0;
+    for (int64_t m = 0; m < M; ++m)
+        for (int64_t n = 0; n < N; ++n) {
+            const float g = got[size_t(m * ld + n)], r = ref[size_t(m * ld + n)];
+            max_ref = std::max(max_ref, double(std::fabs(r)));
+            max_diff = std::isfinite(g) ? std::max(max_diff, std::fabs(double(g) - r)) : INFINITY;
+        }
+    const double tol = 2e-6 * max_ref;
+    INFO(what << ": max diff " << max_diff << ", tolerance " << tol);
+    CHECK(max_diff <= tol);
+}
+
+}  // namespace
+
+TEST_CASE("int8 kernels: each level picks its own kernel; lower levels keep weights packed higher usable") {
+    RestoreRuntime restore;
+    for (Isa level : int8_levels()) {
+        REQUIRE(set_isa_limit(level));
+        CHECK(int8_kernel_level() == level);
+        CHECK((gemm_detail::Int8Gemm::kernel(level, int8_panel_width(level)).run == expected_kernel(level).run));
+    }
+    // 8-bit weights never reach the saturating vpmaddubsw kernel; 16-wide panels never the zmm one.
+    if (isa_supported(Isa::Avx2)) {
+        REQUIRE(set_isa_limit(Isa::Avx2));
+        CHECK((gemm_detail::Int8Gemm::kernel(Isa::AvxVnni, 16).run == gemm_detail::gemm_int8_kernel_portable().run));
+        CHECK((gemm_detail::Int8Gemm::kernel(Isa::Scalar, 16).run == gemm_detail::gemm_int8_kernel_portable().run));
+    }
+    if (isa_supported(Isa::Avx512) && cpu_features().avx512_vnni) {
+        REQUIRE(set_isa_limit(Isa::Avx512));
+        CHECK((gemm_detail::Int8Gemm::kernel(Isa::Avx2, 16).run != gemm_detail::gemm_int8_kernel_avx512().run));
+    }
+}
+
+TEST_CASE("int8_quantize_rows: SIMD and plain loops give the same bytes; zero, tie and non-finite rows") {
+    RestoreRuntime restore;
+    const int64_t rows = 9, lds = 123;
+    for (int64_t K : {1, 3, 4, 7, 8, 9, 31, 64, 100}) {
+        std::vector<float> src = random_vec(size_t(rows * lds), uint32_t(K), -3.f, 3.f);
+        for (int64_t k = 0; k < K; ++k) src[size_t(1 * lds + k)] = 0.f;   // row 1: all zero
+        if (K > 2) src[size_t(2 * lds + K / 2)] = std::numeric_limits<float>::quiet_NaN();
+        src[size_t(3 * lds + K - 1)] = -std::numeric_limits<float>::infinity();
+        // row 4: max 127, so x * 1 is exact and the halves are ties (to even)
+        for (int64_t k = 0; k < K; ++k) src[size_t(4 * lds + k)] = k == 0 ? 127.f : float(k % 9) - 4.5f;
+        const int64_t ldd = (K + 3) / 4 * 4 + 8;
+        std::vector<std::vector<uint8_t>> out;
+        std::vector<std::vector<float>> sc;
+        for (Isa isa : {Isa::Scalar, Isa::Avx2}) {
+            if (!isa_supported(isa)) continue;
+            REQUIRE(set_isa_limit(isa));
+            out.emplace_back(size_t(rows * ldd), 0);
+            sc.emplace_back(size_t(rows), -1.f);
+            int8_quantize_rows(src.data(), lds, rows, K, out.back().data(), ldd, sc.back().data());
+        }
+        INFO("K = " << K);
+        const std::vector<uint8_t>& q = out[0];
+        CHECK(sc[0][1] == 0.f);
+        CHECK(std::isnan(sc[0][3]));
+        if (K > 2) CHECK(std::isnan(sc[0][2]));
+        for (int64_t k = 0; k < (K + 3) / 4 * 4; ++k) {
+            CHECK(q[size_t(1 * ldd + k)] == 128);
+            CHECK(q[size_t(3 * ldd + k)] == 128);
+        }
+        CHECK(sc[0][4] == 1.f);
+        for (int64_t k = 0; k < K; ++k) {
+            const float x = src[size_t(4 * lds + k)];
+            CHECK(int(q[size_t(4 * ldd + k)]) - 128 == int(std::nearbyint(x)));
+        }
+        // The other rows: within half a step of x / scale, padding a zero.
+        for (int64_t r : {0, 5, 8})
+            for (int64_t k = 0; k < (K + 3) / 4 * 4; ++k) {
+                const int qv = int(q[size_t(r * ldd + k)]) - 128;
+                if (k >= K) { CHECK(qv == 0); continue; }
+                CHECK(std::fabs(double(qv) - src[size_t(r * lds + k)] / sc[0][size_t(r)]) <= 0.5 + 1e-4);
+            }
+        if (out.size() == 2) {
+            for (int64_t r = 0; r < rows; ++r) {
+                for (int64_t k = 0; k < (K + 3) / 4 * 4; ++k) CHECK(out[0][size_t(r * ldd + k)] == out[1][size_t(r * ldd + k)]);
+                CHECK((sc[0][size_t(r)] == sc[1][size_t(r)] || (std::isnan(sc[0][size_t(r)]) && std::isnan(sc[1][size_t(r)]))));
+            }
+        }
+    }
+}
+
+TEST_CASE("int8 gemm matches the reference on edge shapes, several K blocks, 1 and 2 threads, every level") {
+    RestoreRuntime restore;
+    for (Isa level : int8_levels()) {
+        REQUIRE(set_isa_limit(level));
+        for (int64_t K : {1, 2, 3, 4, 5, 17, 64, 65, 255, 1100}) {
+            for (int64_t N : {1, 15, 16, 17, 33, 70}) {
+                std::vector<float> W = random_vec(size_t(N * K), uint32_t(7 * K + N), -1.f, 1.f);
+                const PackedMatrix P = pack_weights_int8(W.data(), N, K, K);
+                REQUIRE(P.int8() != nullptr);
+                CHECK(P.int8()->level == level);
+                for (int64_t M : {1, 2, 3, 4, 5, 7, 13, 14, 15, 29}) {
+                    const int64_t lda = K + 3, ldc = N + 5;
+                    std::vector<float> A = random_vec(size_t(M * lda), uint32_t(M * 131 + K), -2.f, 2.f);
+                    std::vector<float> R(size_t(M * ldc), 0.f);
+                    gemm_int8_reference(M, A.data(), lda, *P.int8(), R.data(), ldc, GemmEpilogue{});
+                    for (int threads : {1, 2}) {
+                        set_num_threads(threads);
+                        std::vector<float> C(size_t(M * ldc), std::numeric_limits<float>::quiet_NaN());
+                        gemm_packed(M, A.data(), lda, P, C.data(), ldc);
+                        expect_close(C, R, M, N, ldc,
+                                     std::string(isa_name(level)) + " M " + std::to_string(M) + " N " + std::to_string(N) +
+                                         " K " + std::to_string(K) + " threads " + std::to_string(threads));
+                    }
+                }
+            }
+        }
+    }
+}
+
+TEST_CASE("int8 gemm: every epilogue (bias, batch norm, residual before and after the sum, relu)") {
+    RestoreRuntime restore;
+    const int64_t M = 37, N = 45, K = 1500;   // two K blocks
+    std::vector<float> W = random_vec(size_t(N * K), 3u), A = random_vec(size_t(M * K), 4u);
+    std::vector<float> bias = random_vec(size_t(N), 5u), sc = random_vec(size_t(N), 6u, 0.5f, 2.f),
+                       sh = random_vec(size_t(N), 7u), res = random_vec(size_t(M * N), 8u, -20.f, 20.f);
+    for (Isa level : int8_levels()) {
+        REQUIRE(set_isa_limit(level));
+        set_num_threads(2);
+        const PackedMatrix P = pack_weights_int8(W.data(), N, K, K);
+        for (int variant = 0; variant < 5; ++variant) {
+            GemmEpilogue ep;
+            ep.bias = bias.data();
+            ep.relu = variant != 1;
+            if (variant >= 2) { ep.residual = res.data(); ep.ldr = N; }
+            if (variant == 3) { ep.post_scale = sc.data(); ep.post_shift = sh.data(); }
+            if (variant == 4) ep.residual_after_sum = true;
+            std::vector<float> C(size_t(M * N)), R(size_t(M * N));
+            gemm_packed(M, A.data(), K, P, C.data(), N, ep);
+            gemm_int8_reference(M, A.data(), K, *P.int8(), R.data(), N, ep);
+            expect_close(C, R, M, N, N, std::string(isa_name(level)) + " variant " + std::to_string(variant));
+        }
+    }
+}
+
+TEST_CASE("int8 gemm_packed_rows (generated rows) equals gemm_packed on the stored rows") {
+    RestoreRuntime restore;
+    const int64_t M = 90, N = 40, K = 147;
+    std::vector<float> W = random_vec(size_t(N * K), 11u), A = random_vec(size_t(M * K), 12u);
+    for (Isa level : int8_levels()) {
+        REQUIRE(set_isa_limit(level));
+        set_num_threads(2);
+        const PackedMatrix P = pack_weights_int8(W.data(), N, K, K);
+        std::vector<float> C(size_t(M * N)), G(size_t(M * N));
+        gemm_packed(M, A.data(), K, P, C.data(), N);
+        const GemmRowFill fill = [&](int64_t m0, int64_t rows, float* dst, int64_t ld) {
+            for (int64_t r = 0; r < rows; ++r)
+                for (int64_t k = 0; k < K; ++k) dst[r * ld + k] = A[size_t((m0 + r) * K + k)];
+        };
+        gemm_packed_rows(M, fill, P, G.data(), N);
+        CHECK(C == G);
+    }
+}
+
+TEST_CASE("int8 gemm: quantisation error against the fp32 product, and NaN rows stay NaN") {
+    RestoreRuntime restore;
+    const int64_t M = 20, N = 64, K = 576;
+    std::vector<float> W = random_vec(size_t(N * K), 21u), A = random_vec(size_t(M * K), 22u);
+    std::vector<float> F(size_t(M * N));
+    gemm_reference(M, N, K, A.data(), K, W.data(), K, true, F.data(), N);
+    for (Isa level : int8_levels()) {
+        REQUIRE(set_isa_limit(level));
+        const PackedMatrix P = pack_weights_int8(W.data(), N, K, K);
+        std::vector<float> C(size_t(M * N));
+        gemm_packed(M, A.data(), K, P, C.data(), N);
+        double num = 0, den = 0;
+        for (size_t i = 0; i < C.size(); ++i) {
+            num += (double(C[i]) - F[i]) * (double(C[i]) - F[i]);
+            den += double(F[i]) * F[i];
+        }
+        const double rel = std::sqrt(num / den);
+        INFO(isa_name(level) << ": relative L2 error " << rel);
+        // 8-bit operands: about 1%; the AVX2 level's 7-bit weights somewhat more.
+        CHECK(rel < (level == Isa::Avx2 ? 0.03 : 0.02));
+        CHECK(rel > 1e-4);   // it is quantised at all
+        std::vector<float> An = A;
+        An[size_t(5 * K + 9)] = std::numeric_limits<float>::quiet_NaN();
+        gemm_packed(M, An.data(), K, P, C.data(), N);
+        for (int64_t n = 0; n < N; ++n) {
+            CHECK(std::isnan(C[size_t(5 * N + n)]));
+            CHECK(std::isfinite(C[size_t(6 * N + n)]));
+        }
+    }
+}
+
+TEST_CASE("int8 AVX2 kernel: 7-bit weights at the vpmaddubsw saturation bound stay exact") {
+    RestoreRuntime restore;
+    if (!isa_supported(Isa::Avx2)) {
+        MESSAGE("skipped: this CPU has no AVX2");
+        return;
+    }
+    REQUIRE(set_isa_limit(Isa::Avx2));
+    // Every activation quantises to +127 (byte 255) and every weight to +-64: each pair sum is
+    // +-2 * 255 * 64 = +-32640, next to int16's limit.
+    const int64_t M = 6, N = 32, K = 256;
+    std::vector<float> A(size_t(M * K), 1.f), W(size_t(N * K));
+    for (int64_t n = 0; n < N; ++n)
+        for (int64_t k = 0; k < K; ++k) W[size_t(n * K + k)] = (n % 2 ? -1.f : 1.f) * 0.5f;
+    const PackedMatrix P = pack_weights_int8(W.data(), N, K, K);
+    REQUIRE(P.int8()->qmax == 64);
+    std::vector<float> C(size_t(M * N));
+    gemm_packed(M, A.data(), K, P, C.data(), N);
+    for (int64_t m = 0; m < M; ++m)
+        for (int64_t n = 0; n < N; ++n) CHECK(C[size_t(m * N + n)] == doctest::Approx((n % 2 ? -0.5 : 0.5) * K).epsilon(1e-6));
+}
+
+TEST_CASE("int8 gemm: K = 0, M = 0, convert_to_int8 and bad arguments") {
+    RestoreRuntime restore;
+    std::vector<float> W = random_vec(24, 31u);
+    const PackedMatrix P0 = pack_weights_int8(nullptr, 8, 0, 0);
+    std::vector<float> bias(8, 1.5f), C(16, -7.f);
+    GemmEpilogue ep;
+    ep.bias = bias.data();
+    gemm_packed(2, nullptr, 0, P0, C.data(), 8, ep);
+    for (float v : C) CHECK(v == 1.5f);
+    const PackedMatrix P = pack_weights_int8(W.data(), 8, 3, 3);
+    gemm_packed(0, nullptr, 3, P, C.data(), 8);
+    CHECK_THROWS_AS(gemm_packed(2, nullptr, 3, P, C.data(), 8), std::invalid_argument);
+    CHECK_THROWS_AS(gemm_packed(2, W.data(), 2, P, C.data(), 8), std::invalid_argument);
+    std::vector<float> bad(24, 1.f);
+    bad[5] = std::numeric_limits<float>::infinity();
+    CHECK_THROWS_AS(pack_weights_int8(bad.data(), 8, 3, 3), std::invalid_argument);
+    PackedMatrix m = pack_weights(W.data(), 8, 3, 3);
+    convert_to_int8(m);
+    REQUIRE(m.int8() != nullptr);
+    CHECK(m.panel(0) == nullptr);
+    DirectConvA a;
+    CHECK_THROWS_AS(gemm_packed_direct_conv(a, m, C.data(), 8), std::invalid_argument);
+}
