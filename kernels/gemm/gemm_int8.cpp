@@ -43,7 +43,7 @@ Problem problem(int64_t M, const PackedInt8& B, float* C, int64_t ldc, const Gem
     p.ldc = ldc;
     p.ep = ep;
     p.b_scale = B.scale.data();
-    p.b_comp = B.comp.data();
+    p.b_sum = B.sum.data();
     return p;
 }
 
@@ -85,14 +85,15 @@ void gemm_int8_reference(int64_t M, const float* A, int64_t lda, const PackedInt
     std::vector<uint8_t> qa(static_cast<size_t>(std::max<int64_t>(KP, 4)));
     for (int64_t m = 0; m < M; ++m) {
         float sa = 0.f;
-        if (K > 0) int8_quantize_rows(A + m * lda, lda, 1, K, qa.data(), KP, &sa);
+        int32_t za = 0;
+        if (K > 0) int8_quantize_rows(A + m * lda, lda, 1, K, qa.data(), KP, &sa, &za);
         for (int64_t n = 0; n < N; ++n) {
             float v = 0.f;
             if (K > 0) {
                 int32_t acc = 0;
                 for (int64_t k = 0; k < K; ++k) acc += static_cast<int32_t>(qa[static_cast<size_t>(k)]) * B.q(k, n);
                 const float s = sa * B.scale[static_cast<size_t>(n)];
-                v = static_cast<float>(acc - B.comp[static_cast<size_t>(n)]) * s;
+                v = static_cast<float>(acc - za * B.sum[static_cast<size_t>(n)]) * s;
             }
             if (ep.bias) v += ep.bias[n];
             if (ep.post_scale) v = v * ep.post_scale[n] + ep.post_shift[n];

@@ -1,13 +1,16 @@
 // int8 GEMM: weights (B) quantised once, symmetric per output column (scale = max |column| /
-// qmax); activations (A) quantised per row when a task stages them (dynamic: scale = max |row| /
-// 127, stored as uint8 = q + 128), products summed exactly in int32, and dequantised in the
-// kernel's store (the accumulator, less 128 times B's column sum, times the row and column
+// qmax); activations (A) quantised per row when a task stages them (dynamic, asymmetric: the
+// row's range [min(0, min x), max(0, max x)] mapped onto the uint8 codes 0..255, x = scale *
+// (code - zero point)); products summed exactly in int32, and dequantised in the kernel's store
+// (the accumulator, less the row's zero point times B's column sum, times the row and column
 // scales) before the fp32 epilogue (bias, batch norm, residual, relu).
 //
 // Why dynamic per-row activation scales: they need no calibration frames and no extra step
 // from the user, they follow each token's (and each pixel patch's) own range, so one outlier
 // row costs no resolution elsewhere, and they are computed in the pass that converts the rows
-// anyway (one max per row).
+// anyway (a min and a max per row). Why asymmetric: most inputs follow a relu, and a symmetric
+// code would leave half of the 256 codes unused there (measured on the seeded ST50's bottleneck
+// feature against fp32: 3.3% relative L2 with symmetric codes, 2.7% with these).
 //
 // Layout (vpdpbusd): B in column panels of `width` (32 for the AVX-512 VNNI kernel, 16 for the
 // 256-bit ones and the portable kernel), one 32-bit word per (k quad, column) holding that
@@ -40,7 +43,7 @@ struct PackedInt8 {
     int qmax = 127;            // weights in [-qmax, qmax]
     AlignedPtr words;          // num_panels() * k_quads * width 32-bit words
     std::vector<float> scale;  // [num_panels() * width], zero past n
-    std::vector<int32_t> comp; // [num_panels() * width]: 128 * sum_k q[k][n]
+    std::vector<int32_t> sum;  // [num_panels() * width]: sum_k q[k][n] (for A's zero points)
 
     PackedInt8(int64_t k, int64_t n, Isa level);   // zero-filled
     int64_t num_panels() const { return (n + width - 1) / width; }
@@ -58,12 +61,14 @@ Isa int8_kernel_level();
 int int8_panel_width(Isa level);
 int int8_weight_qmax(Isa level);
 
-// Row quantisation as the GEMM stages A: per row s = max |x| / 127, q = round_to_even(x * (127 /
-// max |x|)) + 128 as uint8, K padded with 128 (a zero) to a multiple of 4; scales[r] = s (0 for
-// an all-zero row, NaN for a row with a non-finite value, whose bytes are then 128). ldd in
-// bytes, a multiple of 4. SIMD when AVX2 is active; the same bytes as the plain loop.
+// Row quantisation as the GEMM stages A: per row lo = min(0, min x), hi = max(0, max x),
+// inv = 255 / (hi - lo), zero point z = round_to_even(-lo * inv), code = clamp(round_to_even(x *
+// inv) + z, 0, 255), K padded with z (a zero) to a multiple of 4; scales[r] = (hi - lo) / 255,
+// zeros[r] = z (scale 0 for an all-zero row; NaN for a row with a non-finite value, whose codes
+// are then 0). ldd in bytes, a multiple of 4. SIMD when AVX2 is active; the same bytes as the
+// plain loop.
 void int8_quantize_rows(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,
-                        float* scales);
+                        float* scales, int32_t* zeros);
 
 // B [K, N] (row stride ldb) quantised per column and packed for the current int8_kernel_level().
 PackedMatrix pack_weights_kn_int8(const float* b, int64_t K, int64_t N, int64_t ldb);

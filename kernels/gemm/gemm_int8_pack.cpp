@@ -29,7 +29,7 @@ PackedInt8::PackedInt8(int64_t k_, int64_t n_, Isa level_)
     words = aligned_alloc_floats(std::max<size_t>(count, 1));
     std::memset(words.get(), 0, std::max<size_t>(count, 1) * sizeof(float));
     scale.assign(static_cast<size_t>(num_panels() * width), 0.f);
-    comp.assign(static_cast<size_t>(num_panels() * width), 0);
+    sum.assign(static_cast<size_t>(num_panels() * width), 0);
 }
 
 int8_t PackedInt8::q(int64_t kk, int64_t nn) const {
@@ -39,34 +39,39 @@ int8_t PackedInt8::q(int64_t kk, int64_t nn) const {
 
 namespace {
 
-void quantize_row_plain(const float* s, int64_t K, uint8_t* d, float* scale) {
-    float amax = 0.f;
+void quantize_row_plain(const float* s, int64_t K, uint8_t* d, float* scale, int32_t* zero) {
+    float lo = 0.f, hi = 0.f;
     bool finite = true;
     for (int64_t k = 0; k < K; ++k) {
         if (!std::isfinite(s[k])) finite = false;
-        amax = std::max(amax, std::abs(s[k]));
+        lo = std::min(lo, s[k]);
+        hi = std::max(hi, s[k]);
     }
     const int64_t padded = (K + 3) / 4 * 4;
-    if (!finite || amax == 0.f) {
-        std::memset(d, 128, static_cast<size_t>(padded));
+    if (!finite || hi == lo) {
+        std::memset(d, 0, static_cast<size_t>(padded));
         *scale = finite ? 0.f : std::nanf("");
+        *zero = 0;
         return;
     }
-    const float inv = 127.f / amax;
+    const float inv = 255.f / (hi - lo);
+    const int zp = static_cast<int>(std::nearbyint(-lo * inv));   // to nearest even (the default rounding)
     for (int64_t k = 0; k < K; ++k) {
-        const float q = std::nearbyint(s[k] * inv);   // to nearest even (the default rounding)
-        d[k] = static_cast<uint8_t>(static_cast<int>(std::min(127.f, std::max(-127.f, q))) + 128);
+        const int q = static_cast<int>(std::nearbyint(s[k] * inv)) + zp;
+        d[k] = static_cast<uint8_t>(std::min(255, std::max(0, q)));
     }
-    for (int64_t k = K; k < padded; ++k) d[k] = 128;
-    *scale = amax / 127.f;
+    for (int64_t k = K; k < padded; ++k) d[k] = static_cast<uint8_t>(zp);
+    *scale = (hi - lo) / 255.f;
+    *zero = zp;
 }
 
 }  // namespace
 
 void int8_quantize_rows(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,
-                        float* scales) {
-    if (active_isa() != Isa::Scalar) return gemm_detail::int8_quantize_rows_avx2(src, lds, rows, K, dst, ldd, scales);
-    for (int64_t r = 0; r < rows; ++r) quantize_row_plain(src + r * lds, K, dst + r * ldd, scales + r);
+                        float* scales, int32_t* zeros) {
+    if (active_isa() != Isa::Scalar)
+        return gemm_detail::int8_quantize_rows_avx2(src, lds, rows, K, dst, ldd, scales, zeros);
+    for (int64_t r = 0; r < rows; ++r) quantize_row_plain(src + r * lds, K, dst + r * ldd, scales + r, zeros + r);
 }
 
 PackedMatrix pack_weights_kn_int8(const float* b, int64_t K, int64_t N, int64_t ldb) {
@@ -93,7 +98,7 @@ PackedMatrix pack_weights_kn_int8(const float* b, int64_t K, int64_t N, int64_t 
             col[(k / 4) * w] |= static_cast<uint32_t>(static_cast<uint8_t>(static_cast<int8_t>(q))) << (8 * (k % 4));
         }
         p->scale[static_cast<size_t>(n)] = amax / qmax;
-        p->comp[static_cast<size_t>(n)] = 128 * sum;
+        p->sum[static_cast<size_t>(n)] = sum;
     }
     PackedMatrix m(K, N, Isa::Scalar);   // a shell: set_int8 releases its fp32 storage
     m.set_int8(std::move(p));

@@ -1,5 +1,5 @@
 // The int8 kernel traits of the GEMM driver (gemm_driver.h): each task quantises its A rows
-// (int8_quantize_rows: uint8 quads and one scale per row, staged beside them), B in PackedInt8
+// (int8_quantize_rows: uint8 quads, one scale and one zero point per row, staged beside them), B in PackedInt8
 // panels, int32 sums that the kernel dequantises in its store; K blocks always the driver's own
 // (the sums are exact). Included only by baseline translation units.
 #pragma once
@@ -37,8 +37,8 @@ struct Int8Gemm {
         return ld;
     }
     static void convert_rows(const float* src, int64_t lds, int64_t rows, int64_t K, uint32_t* dst, int64_t ld,
-                             float* scales) {
-        int8_quantize_rows(src, lds, rows, K, reinterpret_cast<uint8_t*>(dst), 4 * ld, scales);
+                             float* scales, int32_t* zeros) {
+        int8_quantize_rows(src, lds, rows, K, reinterpret_cast<uint8_t*>(dst), 4 * ld, scales, zeros);
     }
 };
 

@@ -74,7 +74,7 @@ void int8_tile(const Int8Tile& t) {
     float v[kPortableMr][kMaxWidth] = {};
     for (int r = 0; r < t.mr; ++r)
         for (int j = 0; j < t.nr; ++j)
-            v[r][j] = static_cast<float>(acc[r][j] - (t.b_comp ? t.b_comp[j] : 0)) * (t.a_scale[r] * t.b_scale[j]);
+            v[r][j] = static_cast<float>(acc[r][j] - (t.b_sum ? t.a_zero[r] * t.b_sum[j] : 0)) * (t.a_scale[r] * t.b_scale[j]);
     store_tile_generic(&v[0][0], kMaxWidth, t);
 }
 

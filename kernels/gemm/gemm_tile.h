@@ -65,17 +65,18 @@ typedef uint32_t Bf16Pair __attribute__((__may_alias__));
 using Bf16Tile = GemmTileOf<uint32_t, uint32_t>;
 using Bf16Kernel = GemmKernelOf<Bf16Tile>;
 
-// int8: an A word is 4 uint8 (k = 4q..4q+3, lowest byte first; the quantised value + 128), a B
-// word 4 int8 of one column. A kernel sums the products exactly in int32 and converts the tile
-// in its store: v = float(acc - b_comp[j]) * (a_scale[r] * b_scale[j]), then the epilogue above.
-// b_comp (128 times the column sum of B, which undoes A's offset of 128) is set on the first K
-// block only; later blocks add their products to C. A row whose scale is NaN (a non-finite
-// input) gives NaN.
+// int8: an A word is 4 uint8 (k = 4q..4q+3, lowest byte first; x = a_scale * (byte - a_zero)),
+// a B word 4 int8 of one column. A kernel sums the products exactly in int32 and converts the
+// tile in its store: v = float(acc - a_zero[r] * b_sum[j]) * (a_scale[r] * b_scale[j]), then the
+// epilogue above. b_sum (B's column sums, for the rows' zero points) is set on the first K block
+// only; later blocks add their products to C. A row whose scale is NaN (a non-finite input)
+// gives NaN.
 typedef uint32_t U8Quad __attribute__((__may_alias__));
 struct Int8Tile : GemmTileOf<uint32_t, uint32_t> {
     const float* a_scale = nullptr;   // [mr] the rows' scales
+    const int32_t* a_zero = nullptr;  // [mr] the rows' zero points (0..255)
     const float* b_scale = nullptr;   // [nr] the columns' scales
-    const int32_t* b_comp = nullptr;  // [nr] or null (not the first K block)
+    const int32_t* b_sum = nullptr;   // [nr] or null (not the first K block)
 };
 using Int8Kernel = GemmKernelOf<Int8Tile>;
 

@@ -88,7 +88,7 @@ TEST_CASE("int8 kernels: each level picks its own kernel; lower levels keep weig
     }
 }
 
-TEST_CASE("int8_quantize_rows: SIMD and plain loops give the same bytes; zero, tie and non-finite rows") {
+TEST_CASE("int8_quantize_rows: SIMD and plain loops give the same bytes; zero, tie, relu and non-finite rows") {
     RestoreRuntime restore;
     const int64_t rows = 9, lds = 123;
     for (int64_t K : {1, 3, 4, 7, 8, 9, 31, 64, 100}) {
@@ -96,43 +96,51 @@ TEST_CASE("int8_quantize_rows: SIMD and plain loops give the same bytes; zero, t
         for (int64_t k = 0; k < K; ++k) src[size_t(1 * lds + k)] = 0.f;   // row 1: all zero
         if (K > 2) src[size_t(2 * lds + K / 2)] = std::numeric_limits<float>::quiet_NaN();
         src[size_t(3 * lds + K - 1)] = -std::numeric_limits<float>::infinity();
-        // row 4: max 127, so x * 1 is exact and the halves are ties (to even)
-        for (int64_t k = 0; k < K; ++k) src[size_t(4 * lds + k)] = k == 0 ? 127.f : float(k % 9) - 4.5f;
+        // row 4: range [-127.5, 127.5], so inv = 1, the zero point 128 and the halves are ties (to even)
+        for (int64_t k = 0; k < K; ++k)
+            src[size_t(4 * lds + k)] = k == 0 ? 127.5f : (k == 1 ? -127.5f : float(k % 9) - 4.5f);
+        for (int64_t k = 0; k < K; ++k) src[size_t(5 * lds + k)] = std::fabs(src[size_t(5 * lds + k)]);   // after a relu
         const int64_t ldd = (K + 3) / 4 * 4 + 8;
         std::vector<std::vector<uint8_t>> out;
         std::vector<std::vector<float>> sc;
+        std::vector<std::vector<int32_t>> zp;
         for (Isa isa : {Isa::Scalar, Isa::Avx2}) {
             if (!isa_supported(isa)) continue;
             REQUIRE(set_isa_limit(isa));
-            out.emplace_back(size_t(rows * ldd), 0);
+            out.emplace_back(size_t(rows * ldd), 7);
             sc.emplace_back(size_t(rows), -1.f);
-            int8_quantize_rows(src.data(), lds, rows, K, out.back().data(), ldd, sc.back().data());
+            zp.emplace_back(size_t(rows), -1);
+            int8_quantize_rows(src.data(), lds, rows, K, out.back().data(), ldd, sc.back().data(), zp.back().data());
         }
         INFO("K = " << K);
         const std::vector<uint8_t>& q = out[0];
+        const int64_t padded = (K + 3) / 4 * 4;
         CHECK(sc[0][1] == 0.f);
         CHECK(std::isnan(sc[0][3]));
         if (K > 2) CHECK(std::isnan(sc[0][2]));
-        for (int64_t k = 0; k < (K + 3) / 4 * 4; ++k) {
-            CHECK(q[size_t(1 * ldd + k)] == 128);
-            CHECK(q[size_t(3 * ldd + k)] == 128);
+        for (int64_t k = 0; k < padded; ++k) {
+            CHECK(q[size_t(1 * ldd + k)] == 0);
+            CHECK(q[size_t(3 * ldd + k)] == 0);
         }
-        CHECK(sc[0][4] == 1.f);
-        for (int64_t k = 0; k < K; ++k) {
-            const float x = src[size_t(4 * lds + k)];
-            CHECK(int(q[size_t(4 * ldd + k)]) - 128 == int(std::nearbyint(x)));
+        if (K >= 2) {
+            CHECK(sc[0][4] == 1.f);
+            CHECK(zp[0][4] == 128);
+            for (int64_t k = 0; k < K; ++k)
+                CHECK(int(q[size_t(4 * ldd + k)]) - 128 == std::min(127, int(std::nearbyint(src[size_t(4 * lds + k)]))));
         }
-        // The other rows: within half a step of x / scale, padding a zero.
-        for (int64_t r : {0, 5, 8})
-            for (int64_t k = 0; k < (K + 3) / 4 * 4; ++k) {
-                const int qv = int(q[size_t(r * ldd + k)]) - 128;
-                if (k >= K) { CHECK(qv == 0); continue; }
-                CHECK(std::fabs(double(qv) - src[size_t(r * lds + k)] / sc[0][size_t(r)]) <= 0.5 + 1e-4);
+        CHECK(zp[0][5] == 0);   // no negative value: all 256 codes for [0, max]
+        // Every finite row: within half a step of x, the padding a zero.
+        for (int64_t r : {0, 5, 6, 8})
+            for (int64_t k = 0; k < padded; ++k) {
+                const double x = k < K ? src[size_t(r * lds + k)] : 0.0;
+                const double back = double(sc[0][size_t(r)]) * (int(q[size_t(r * ldd + k)]) - zp[0][size_t(r)]);
+                CHECK(std::fabs(back - x) <= 0.5 * sc[0][size_t(r)] * (1 + 1e-4));
             }
         if (out.size() == 2) {
             for (int64_t r = 0; r < rows; ++r) {
-                for (int64_t k = 0; k < (K + 3) / 4 * 4; ++k) CHECK(out[0][size_t(r * ldd + k)] == out[1][size_t(r * ldd + k)]);
+                for (int64_t k = 0; k < padded; ++k) CHECK(out[0][size_t(r * ldd + k)] == out[1][size_t(r * ldd + k)]);
                 CHECK((sc[0][size_t(r)] == sc[1][size_t(r)] || (std::isnan(sc[0][size_t(r)]) && std::isnan(sc[1][size_t(r)]))));
+                CHECK(zp[0][size_t(r)] == zp[1][size_t(r)]);
             }
         }
     }
@@ -249,7 +257,7 @@ TEST_CASE("int8 AVX2 kernel: 7-bit weights at the vpmaddubsw saturation bound st
         return;
     }
     REQUIRE(set_isa_limit(Isa::Avx2));
-    // Every activation quantises to +127 (byte 255) and every weight to +-64: each pair sum is
+    // Every activation quantises to code 255 and every weight to +-64: each pair sum is
     // +-2 * 255 * 64 = +-32640, next to int16's limit.
     const int64_t M = 6, N = 32, K = 256;
     std::vector<float> A(size_t(M * K), 1.f), W(size_t(N * K));

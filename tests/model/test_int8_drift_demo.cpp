@@ -35,7 +35,7 @@ TEST_CASE("int8 drift against fp32 on the demo model, replayed on the fp32 crops
         MESSAGE("skipped: " << e.what());
         return;
     }
-    MESSAGE("int8 kernel level: " << isa_name(int8_kernel_level()));
+    MESSAGE("int8 kernel level: " << std::string(isa_name(int8_kernel_level())));
     const std::string model = std::string(EXOT_SOURCE_DIR) + "/models/exot-s.exot";
     const auto w32 = ExotWeights::load(model, Precision::FP32);
     const auto w8 = ExotWeights::load(model, Precision::INT8);

@@ -27,54 +27,61 @@ struct Avx2Ops {
 
 Int8Kernel gemm_int8_kernel_avx2() { return Int8Kernel{Avx2Ops::kMr, 16, &run_tile<Avx2Ops>}; }
 
-// The bytes of int8_quantize_rows' plain loop: x * (127 / max) rounded to nearest even
-// (vcvtps2dq under the default rounding), clamped to +-127, + 128.
+// The bytes of int8_quantize_rows' plain loop: x * (255 / (hi - lo)) rounded to nearest even
+// (vcvtps2dq under the default rounding), + the zero point, clamped to 0..255.
 void int8_quantize_rows_avx2(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,
-                             float* scales) {
+                             float* scales, int32_t* zeros) {
     const int64_t padded = (K + 3) / 4 * 4;
     const __m256 sign = _mm256_set1_ps(-0.f);
     const __m256 inf = _mm256_set1_ps(INFINITY);
     for (int64_t r = 0; r < rows; ++r) {
         const float* s = src + r * lds;
         uint8_t* d = dst + r * ldd;
-        __m256 vmax = _mm256_setzero_ps(), bad = _mm256_setzero_ps();
+        __m256 vlo = _mm256_setzero_ps(), vhi = _mm256_setzero_ps(), bad = _mm256_setzero_ps();
         int64_t k = 0;
         for (; k + 8 <= K; k += 8) {
-            const __m256 a = _mm256_andnot_ps(sign, _mm256_loadu_ps(s + k));
-            bad = _mm256_or_ps(bad, _mm256_cmp_ps(a, inf, _CMP_NLT_UQ));   // inf or NaN
-            vmax = _mm256_max_ps(vmax, a);
+            const __m256 x = _mm256_loadu_ps(s + k);
+            bad = _mm256_or_ps(bad, _mm256_cmp_ps(_mm256_andnot_ps(sign, x), inf, _CMP_NLT_UQ));   // inf or NaN
+            vlo = _mm256_min_ps(vlo, x);
+            vhi = _mm256_max_ps(vhi, x);
         }
-        alignas(32) float lanes[8];
-        _mm256_store_ps(lanes, vmax);
-        float amax = 0.f;
-        for (float v : lanes) amax = amax > v ? amax : v;
+        alignas(32) float los[8], his[8];
+        _mm256_store_ps(los, vlo);
+        _mm256_store_ps(his, vhi);
+        float lo = 0.f, hi = 0.f;
+        for (int i = 0; i < 8; ++i) {
+            lo = lo < los[i] ? lo : los[i];
+            hi = hi > his[i] ? hi : his[i];
+        }
         bool finite = _mm256_movemask_ps(bad) == 0;
         for (; k < K; ++k) {
-            const float a = std::fabs(s[k]);
-            if (!(a < INFINITY)) finite = false;
-            amax = amax > a ? amax : a;
+            if (!(std::fabs(s[k]) < INFINITY)) finite = false;
+            lo = lo < s[k] ? lo : s[k];
+            hi = hi > s[k] ? hi : s[k];
         }
-        if (!finite || amax == 0.f) {
-            std::memset(d, 128, static_cast<size_t>(padded));
+        if (!finite || hi == lo) {
+            std::memset(d, 0, static_cast<size_t>(padded));
             scales[r] = finite ? 0.f : NAN;
+            zeros[r] = 0;
             continue;
         }
-        const float inv = 127.f / amax;
+        const float inv = 255.f / (hi - lo);
+        const int zp = static_cast<int>(std::nearbyint(-lo * inv));
         const __m256 vinv = _mm256_set1_ps(inv);
-        const __m256i lo = _mm256_set1_epi32(-127), hi = _mm256_set1_epi32(127), off = _mm256_set1_epi32(128);
+        const __m256i vz = _mm256_set1_epi32(zp), q0 = _mm256_setzero_si256(), q255 = _mm256_set1_epi32(255);
         for (k = 0; k + 8 <= K; k += 8) {
-            __m256i q = _mm256_cvtps_epi32(_mm256_mul_ps(_mm256_loadu_ps(s + k), vinv));
-            q = _mm256_add_epi32(_mm256_min_epi32(_mm256_max_epi32(q, lo), hi), off);
+            __m256i q = _mm256_add_epi32(_mm256_cvtps_epi32(_mm256_mul_ps(_mm256_loadu_ps(s + k), vinv)), vz);
+            q = _mm256_min_epi32(_mm256_max_epi32(q, q0), q255);
             const __m128i w = _mm_packus_epi32(_mm256_castsi256_si128(q), _mm256_extracti128_si256(q, 1));
             _mm_storel_epi64(reinterpret_cast<__m128i*>(d + k), _mm_packus_epi16(w, w));
         }
         for (; k < K; ++k) {
-            float q = std::nearbyint(s[k] * inv);
-            q = q < -127.f ? -127.f : (q > 127.f ? 127.f : q);
-            d[k] = static_cast<uint8_t>(static_cast<int>(q) + 128);
+            const int q = static_cast<int>(std::nearbyint(s[k] * inv)) + zp;
+            d[k] = static_cast<uint8_t>(q < 0 ? 0 : (q > 255 ? 255 : q));
         }
-        for (; k < padded; ++k) d[k] = 128;
-        scales[r] = amax / 127.f;
+        for (; k < padded; ++k) d[k] = static_cast<uint8_t>(zp);
+        scales[r] = (hi - lo) / 255.f;
+        zeros[r] = zp;
     }
 }
 

@@ -39,16 +39,19 @@ inline const U8Quad* row_ptr(int r, const U8Quad* a0, const U8Quad* a4, const U8
 
 inline __m512i bcast(const U8Quad* p) { return _mm512_set1_epi32(static_cast<int>(*p)); }
 
-// The int32 sums to floats: (acc - comp) * (a_scale[r] * b_scale), then the fp32 epilogue.
+// The int32 sums to floats: (acc - a_zero[r] * b_sum) * (a_scale[r] * b_scale), then the fp32
+// epilogue.
 template <int R>
 inline void finish(__m512i (&c0)[R], __m512i (&c1)[R], const Int8Tile& t) {
-    const __m512i comp0 = t.b_comp ? _mm512_loadu_si512(t.b_comp) : _mm512_setzero_si512();
-    const __m512i comp1 = t.b_comp ? _mm512_loadu_si512(t.b_comp + 16) : _mm512_setzero_si512();
+    const __m512i sum0 = t.b_sum ? _mm512_loadu_si512(t.b_sum) : _mm512_setzero_si512();
+    const __m512i sum1 = t.b_sum ? _mm512_loadu_si512(t.b_sum + 16) : _mm512_setzero_si512();
     const __m512 sb0 = _mm512_loadu_ps(t.b_scale), sb1 = _mm512_loadu_ps(t.b_scale + 16);
     alignas(64) float acc[R * 32];
 #pragma GCC unroll 14
     for (int r = 0; r < R; ++r) {
         const __m512 sa = _mm512_set1_ps(t.a_scale[r]);
+        const __m512i zp = _mm512_set1_epi32(t.b_sum ? t.a_zero[r] : 0);
+        const __m512i comp0 = _mm512_mullo_epi32(zp, sum0), comp1 = _mm512_mullo_epi32(zp, sum1);
         _mm512_store_ps(acc + r * 32, _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_sub_epi32(c0[r], comp0)), _mm512_mul_ps(sa, sb0)));
         _mm512_store_ps(acc + r * 32 + 16,
                         _mm512_mul_ps(_mm512_cvtepi32_ps(_mm512_sub_epi32(c1[r], comp1)), _mm512_mul_ps(sa, sb1)));

@@ -70,7 +70,7 @@ inline void epilogue_ymm(const float* acc, const Int8Tile& t) {
     }
 }
 
-// One 16-column slice (t.nr <= 16; b_scale and b_comp are padded to whole panels).
+// One 16-column slice (t.nr <= 16; b_scale and b_sum are padded to whole panels).
 template <typename Ops, int R>
 void tile16(const Int8Tile& t) {
     __m256i c0[R], c1[R];
@@ -92,13 +92,15 @@ void tile16(const Int8Tile& t) {
         b += bs;
     }
     const __m256i zero = _mm256_setzero_si256();
-    const __m256i comp0 = t.b_comp ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(t.b_comp)) : zero;
-    const __m256i comp1 = t.b_comp ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(t.b_comp + 8)) : zero;
+    const __m256i sum0 = t.b_sum ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(t.b_sum)) : zero;
+    const __m256i sum1 = t.b_sum ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(t.b_sum + 8)) : zero;
     const __m256 sb0 = _mm256_loadu_ps(t.b_scale), sb1 = _mm256_loadu_ps(t.b_scale + 8);
     alignas(32) float acc[R * 16];
 #pragma GCC unroll 6
     for (int r = 0; r < R; ++r) {
         const __m256 sa = _mm256_set1_ps(t.a_scale[r]);
+        const __m256i zp = _mm256_set1_epi32(t.b_sum ? t.a_zero[r] : 0);
+        const __m256i comp0 = _mm256_mullo_epi32(zp, sum0), comp1 = _mm256_mullo_epi32(zp, sum1);
         _mm256_store_ps(acc + r * 16, _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_sub_epi32(c0[r], comp0)), _mm256_mul_ps(sa, sb0)));
         _mm256_store_ps(acc + r * 16 + 8,
                         _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_sub_epi32(c1[r], comp1)), _mm256_mul_ps(sa, sb1)));
@@ -118,7 +120,7 @@ void tile(const Int8Tile& t) {
         s.post_shift = t.post_shift ? t.post_shift + j0 : nullptr;
         s.residual = t.residual ? t.residual + j0 : nullptr;
         s.b_scale = t.b_scale + j0;
-        s.b_comp = t.b_comp ? t.b_comp + j0 : nullptr;
+        s.b_sum = t.b_sum ? t.b_sum + j0 : nullptr;
         tile16<Ops, R>(s);
     }
 }
