@@ -23,10 +23,12 @@ std::shared_ptr<const ExotWeights> ExotWeights::load(std::shared_ptr<const Weigh
     w->transformer = load_transformer(*file, w->cfg, w->store);
     w->corner = load_corner_head(*file, w->cfg, w->store);
     w->confidence = load_confidence_head(*file, w->cfg, w->store);
+    // int8: everything loaded so far; the OOD head is added after and stays fp32 (with int8
+    // weights its scores moved the demo model's exit AUROC by 3 points).
+    if (precision == Precision::INT8) convert_to_int8(w->store);
     if (w->cfg.ood_head) w->ood = load_ood_head(*file, w->cfg, w->store);
     w->precision = precision;
     if (precision == Precision::BF16) convert_to_bf16(w->store);
-    if (precision == Precision::INT8) convert_to_int8(w->store);
     return w;
 }
 

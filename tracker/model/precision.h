@@ -3,8 +3,8 @@
 // each GEMM stages them, sums and everything outside the GEMMs in fp32; needs AVX512_BF16) or
 // int8 (convolution and linear weights quantised per output channel after the batch norms are
 // folded, activations quantised per row at run time, int32 sums dequantised in the GEMM's
-// epilogue; attention, layer norm, soft-argmax, the ODIN input gradient and the exit decision
-// stay fp32; kernels for AVX512_VNNI, AVX-VNNI, AVX2 and a portable one).
+// epilogue; attention, layer norm, soft-argmax, the OOD head (forward and ODIN input gradient)
+// and the exit decision stay fp32; kernels for AVX512_VNNI, AVX-VNNI, AVX2 and a portable one).
 #pragma once
 
 #include <string>
@@ -27,6 +27,7 @@ void require_precision(Precision p);
 // sign of the gradient is used, and bf16 would flip the sign of its small components.
 void convert_to_bf16(LayerStore& store);
 // The same to int8 (the ODIN input gradient keeps its own fp32 weights, as with bf16).
+// ExotWeights::load converts the store before the OOD head is added: the head stays fp32.
 void convert_to_int8(LayerStore& store);
 
 }  // namespace exot
