@@ -288,3 +288,30 @@ TEST_CASE("Model::load with Precision::BF16: tracks where the CPU has AVX512_BF1
         if (i == 1) CHECK(std::fabs(o.score - reference()[0].score) <= 0.02f * std::max(1.f, std::fabs(reference()[0].score)));
     }
 }
+
+TEST_CASE("Model::load with Precision::INT8: tracks at the int8 kernel level, the first frame's score close to fp32") {
+    api::set_num_threads(1);
+    try {
+        exot::require_precision(exot::Precision::INT8);
+    } catch (const std::runtime_error& e) {
+        try {
+            api::Model::load(tiny(), api::Precision::INT8);
+            FAIL("loaded int8 where require_precision refuses it");
+        } catch (const std::runtime_error& e2) {
+            CHECK(std::string(e2.what()).find("precision int8") != std::string::npos);
+        }
+        MESSAGE("skipped the int8 run: " << e.what());
+        return;
+    }
+    const auto model = api::Model::load(tiny(), api::Precision::INT8);
+    CHECK(model->precision() == api::Precision::INT8);
+    CHECK(model->describe().find("int8") != std::string::npos);
+    api::Tracker t(model);
+    t.init(clip()[0].view(), kInit);
+    for (int i = 1; i < kFrames; ++i) {
+        const api::TrackOutput o = t.track(clip()[size_t(i)].view());
+        CHECK(std::isfinite(o.box.x));
+        CHECK(std::isfinite(o.score_perturbed));
+        if (i == 1) CHECK(std::fabs(o.score - reference()[0].score) <= 0.05f * std::max(1.f, std::fabs(reference()[0].score)));
+    }
+}

@@ -239,3 +239,20 @@ TEST_CASE("--precision: bf16 never falls back silently; a bad value is a usage e
         MESSAGE("skipped the bf16 run: this CPU has no AVX512_BF16");
     }
 }
+
+TEST_CASE("--precision int8 tracks; at the avx512 level without AVX512_VNNI it is an error naming both") {
+    std::string out, err;
+    if (exot::isa_supported(exot::Isa::Avx512) && !exot::cpu_features().avx512_vnni) {
+        CHECK(run_split(track_cmd("--frames " + quoted(demo_clip_dir()) + " --jsonl --max-frames 2 --precision int8"),
+                        &out, &err) == 1);
+        CHECK(contains(err, "precision int8 at isa avx512 needs AVX512_VNNI"));
+        CHECK(out.empty());
+    }
+    // AVX2 (or the portable kernel) always runs int8.
+    const std::string isa = exot::isa_supported(exot::Isa::Avx2) ? "avx2" : "scalar";
+    CHECK(run_split("EXOT_ISA=" + isa + " " +
+                        track_cmd("--frames " + quoted(demo_clip_dir()) + " --jsonl --max-frames 3 --precision int8"),
+                    &out, &err) == 0);
+    CHECK(lines(out).size() == 3);
+    CHECK(contains(err, "int8"));
+}
