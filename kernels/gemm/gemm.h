@@ -3,10 +3,10 @@
 //
 // One driver serves every element type (gemm_driver.h: blocking, the task grid over the global
 // pool, the staging of A, K blocks), a template over kernel traits: fp32 here
-// (gemm_fp32_traits.h), bf16 in gemm_bf16.h. Around it:
+// (gemm_fp32_traits.h), bf16 in gemm_bf16.h, int8 in gemm_int8.h. Around it:
 //   gemm_epilogue.h        how the epilogue below is spread over the K blocks (written once)
 //   gemm_tile.h            the tile interface of the microkernels
-//   gemm_pack.cpp          fp32 packing; gemm_bf16_pack.cpp the bf16 one
+//   gemm_pack.cpp          fp32 packing; gemm_bf16_pack.cpp, gemm_int8_pack.cpp the others
 //   gemm_portable_kernels  the plain C++ microkernels; x86/ the AVX2 and AVX-512 ones
 // The output is cut into (M-block x N-block) tasks; inside a task K is cut into blocks of about
 // 256 so one B panel slice (kc x 32) stays in L1 while the register tiles of A stream past it

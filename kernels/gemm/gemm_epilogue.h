@@ -1,8 +1,8 @@
 // How a GemmEpilogue (gemm.h) is spread over the K blocks of a product, for every element type:
 // the first block's store starts from zero (or beta * C) and adds the bias, and the residual
 // unless it follows the sum; later blocks add to C; the last one applies the affine step
-// (post_scale, post_shift), the residual after the sum, and the relu. An int8 path would add
-// its requantisation (the accumulator times A's and B's scales) to the last block here.
+// (post_scale, post_shift), the residual after the sum, and the relu. The int8 kernels
+// dequantise each block's int32 sums in their store before this share (gemm_tile.h, Int8Tile).
 #pragma once
 
 #include <cstdint>
