@@ -74,11 +74,13 @@ TEST_CASE("int8 drift against fp32 on the demo model, replayed on the fp32 crops
                                  << " px, worst " << worst << " px, " << over_1px << " frames over 1 px; score drift (relative to max(1, |score|)): S(x) median " << plain_med
                                  << " worst " << plain_worst << ", S(x_hat) median " << score_med << " p95 " << score_p95
                                  << " worst " << worst_score << "; exit decision differs on " << exit_differs << " frames");
-    // Measured at the avx512 level when written: box median 0.11 px, p95 0.56 px; S(x) median
-    // 0.8%, S(x_hat) median 1.6%; 2 exit decisions differ. Bounds with margin for the other levels.
+    // Measured when written: at avx512 box median 0.11 px, p95 0.56 px, S(x) median 0.8%, S(x_hat)
+    // median 1.6%, 2 exit decisions differ; at avx2 (7-bit weights for vpmaddubsw) 0.16 px,
+    // 1.2 px, 5.6%, 4.8%, 2. Bounds with margin.
+    const bool seven_bit = int8_kernel_level() == Isa::Avx2;
     CHECK(median <= 1.0);
     CHECK(p95 <= 3.0);
-    CHECK(plain_med <= 2e-2);
-    CHECK(score_med <= 3e-2);
+    CHECK(plain_med <= (seven_bit ? 8e-2 : 2e-2));
+    CHECK(score_med <= (seven_bit ? 7e-2 : 3e-2));
     CHECK(exit_differs <= frames / 50);
 }

@@ -3,9 +3,11 @@
 // this run (EXOT_ISA picks it; CI runs it at avx512, avx2 and avxvnni):
 //   - the bottleneck feature of the search crop within 3.5e-2 relative L2 error on every frame
 //     (measured 2.7% at avx512 when written: above the 2% the int8 issue asked for; 8-bit
-//     operands through the ~50 convolutions of the backbone, see README, Precision);
-//   - the OOD score and its perturbed version within 5e-2 of max(1, |fp32 score|) on every
-//     frame (measured 3.3% and 3.4%), and the same exit decision on every frame.
+//     operands through the ~50 convolutions of the backbone, see README, Precision); 6.5e-2 at
+//     the avx2 level, whose weights keep 7 bits (measured 4.9%);
+//   - the OOD score and its perturbed version within 5e-2 (avx2: 7e-2) of max(1, |fp32 score|)
+//     on every frame (measured 3.3% and 3.4%; avx2 4.9% and 5.0%), and the same exit decision
+//     on every frame.
 // The boxes and the confidence are reported, not bounded, for the reason the bf16 test gives
 // (fixture_bf16_drift.cpp: the seed-1 transformer amplifies feature differences about 20x).
 // Skipped (with a message) when this CPU cannot run int8 at the active ISA.
@@ -59,6 +61,10 @@ TEST_CASE("int8 drift against fp32 on the fixture clip (replayed crops)") {
     fp32.initialize(first, exot_test::clip_a_init_box());
     q8.initialize(first, exot_test::clip_a_init_box());
     const ExotConfig& cfg = fp32.network().config();
+    // The AVX2 level's weights keep 7 bits (vpmaddubsw's int16 pair sums): measured 4.9% feature
+    // and 5.0% score error there, against 2.7% and 3.4% with 8-bit weights.
+    const bool seven_bit = int8_kernel_level() == Isa::Avx2;
+    const double feat_bound = seven_bit ? 6.5e-2 : 3.5e-2, score_bound = seven_bit ? 7e-2 : 5e-2;
     const size_t feat_n = size_t(fp32.network().search_tokens()) * cfg.hidden_dim;
 
     double worst_feat = 0, worst_score = 0, worst_pert = 0, worst_box = 0, worst_conf = 0, sum_box = 0;
@@ -77,9 +83,9 @@ TEST_CASE("int8 drift against fp32 on the fixture clip (replayed crops)") {
         INFO("frame " << frame << ": feature " << feat << ", score " << a.score << " vs " << b.score << ", perturbed "
                       << a.score_perturbed << " vs " << b.score_perturbed);
         CHECK(std::isfinite(b.score_perturbed));
-        CHECK(feat <= 3.5e-2);
-        CHECK(se <= 5e-2);
-        CHECK(pe <= 5e-2);
+        CHECK(feat <= feat_bound);
+        CHECK(se <= score_bound);
+        CHECK(pe <= score_bound);
         CHECK(a.exit == b.exit);
         exit_same += a.exit == b.exit;
         worst_feat = std::max(worst_feat, feat);
