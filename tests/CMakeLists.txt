@@ -30,6 +30,19 @@ endfunction()
 exot_script_test(make_seed1_weights make_seed1_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
 set_tests_properties(make_seed1_weights PROPERTIES FIXTURES_SETUP seed1 SKIP_RETURN_CODE 77 TIMEOUT 600)
 
+# Writes testdata/variants/VARIANT.exot for each OOD-head variant with reference data (the
+# fixtures' variants/variants.tsv), from the seed-1 checkpoints of their manifests.
+exot_script_test(make_variant_weights make_variant_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
+set_tests_properties(make_variant_weights PROPERTIES FIXTURES_SETUP variants FIXTURES_REQUIRED seed1
+  SKIP_RETURN_CODE 77 TIMEOUT 900)
+
+# The converter's variant flags, --config yaml, detection and refusals; the engine's refusal of
+# an hs config over reduceNet tensors.
+add_test(NAME convert_variants
+  COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/convert_variants.py ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA}
+          $<TARGET_FILE:exot>)
+set_tests_properties(convert_variants PROPERTIES FIXTURES_REQUIRED "seed1;variants;tiny" TIMEOUT 900 SKIP_RETURN_CODE 77)
+
 # Writes testdata/tiny.exot: a small seeded model for the unit tests (no fixtures needed).
 exot_script_test(make_tiny_weights make_tiny_weights.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA})
 set_tests_properties(make_tiny_weights PROPERTIES FIXTURES_SETUP tiny TIMEOUT 300)
@@ -58,6 +71,12 @@ foreach(src ${FIXTURE_TESTS})
   set_tests_properties(${name} PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77 FIXTURES_REQUIRED "seed1;tiny"
     ENVIRONMENT "EXOT_BIN=$<TARGET_FILE:exot>")
 endforeach()
+set_tests_properties(fixture_variants PROPERTIES FIXTURES_REQUIRED "seed1;tiny;variants")
+
+# test_robot_example runs the in-tree build of examples/robot_example.
+if(TARGET robot_example AND TARGET test_robot_example)
+  add_dependencies(test_robot_example robot_example)
+endif()
 
 # test_resize compares the OpenCV-free resize and crop with OpenCV itself (Debian:
 # libopencv-core-dev, libopencv-imgproc-dev; tools/setup_debian.sh installs them).
@@ -103,3 +122,29 @@ exot_script_test(torch_model_parity torch_model_parity.sh ${CMAKE_SOURCE_DIR} ${
 set_tests_properties(torch_model_parity PROPERTIES FIXTURES_REQUIRED seed1 SKIP_RETURN_CODE 77 TIMEOUT 300)
 exot_script_test(train_demo_smoke train_demo_smoke.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA}/train_smoke $<TARGET_FILE:exot>)
 set_tests_properties(train_demo_smoke PROPERTIES TIMEOUT 600)
+
+# `exot trax` against a TraX client written from the protocol: boxes equal to `exot track`'s on
+# data/demo_clip (file, memory and data images; stdin/stdout and TCP), malformed messages.
+add_test(NAME trax_session
+  COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_trax.py $<TARGET_FILE:exot>
+          ${CMAKE_SOURCE_DIR}/models/exot-s.exot ${CMAKE_SOURCE_DIR}/data/demo_clip ${CMAKE_BINARY_DIR}/trax_session)
+set_tests_properties(trax_session PROPERTIES TIMEOUT 300)
+
+# Every option a command's parser accepts is explained in its --help; exot --help and --version.
+add_test(NAME cli_help
+  COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_help.py ${CMAKE_SOURCE_DIR} $<TARGET_FILE:exot> ${PROJECT_VERSION})
+
+# A sharded evaluation on a real Slurm (tools/slurm/): a one-node cluster started and stopped by
+# the test (Debian's slurm-wlm and munge; skipped with a message without them or without root):
+# 4 shards and the merge over data/demo against a single-process run, and a shard cancelled
+# mid-sequence, then resubmitted. About a minute; run alone (it starts daemons and fills both cores).
+add_test(NAME slurm_eval_array
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/slurm_eval_array.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:exot>
+          ${EXOT_TESTDATA})
+set_tests_properties(slurm_eval_array PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+
+# tools/setup_debian.sh's lists cover what the build, tests and tools use (--runtime: the
+# engine's alone), and the README names them.
+add_test(NAME setup_packages
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_setup_packages.sh ${CMAKE_SOURCE_DIR} ${SYSTEM_PYTHON})
+set_tests_properties(setup_packages PROPERTIES TIMEOUT 300)

@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <typeinfo>
 #include <thread>
 #include <vector>
 
@@ -67,8 +69,15 @@ void check_same(const api::TrackOutput& o, const exot::FrameResult& r, int w, in
     CHECK(o.score_avg == r.score_avg);
     CHECK(o.exit == r.exit);
     CHECK(o.non_finite == r.non_finite);
-    CHECK(o.center_offset_x == doctest::Approx(r.box.x + r.box.w / 2 - w / 2.0));
-    CHECK(o.center_offset_y == doctest::Approx(r.box.y + r.box.h / 2 - h / 2.0));
+    CHECK(static_cast<int>(o.state) == static_cast<int>(r.state));
+    CHECK(o.frames_since_measured == r.frames_since_measured);
+    if (o.state == api::TrackState::Tracking) {
+        CHECK(o.center_offset_x == doctest::Approx(r.box.x + r.box.w / 2 - w / 2.0));
+        CHECK(o.center_offset_y == doctest::Approx(r.box.y + r.box.h / 2 - h / 2.0));
+    } else {
+        CHECK(std::isnan(o.center_offset_x));
+        CHECK(std::isnan(o.center_offset_y));
+    }
     CHECK(o.ms > 0);
 }
 
@@ -314,4 +323,103 @@ TEST_CASE("Model::load with Precision::INT8: tracks at the int8 kernel level, th
         CHECK(std::isfinite(o.score_perturbed));
         if (i == 1) CHECK(std::fabs(o.score - reference()[0].score) <= 0.05f * std::max(1.f, std::fabs(reference()[0].score)));
     }
+}
+
+TEST_CASE("robot loop API: state, offsets only when measured, capture time returned, metric offset, size check") {
+    auto model = api::Model::load(tiny());
+    api::Options opt;
+    opt.exit_hold = 1;
+    opt.exit_threshold = 1.3;  // inside the clip's score range: tracking, held and exited frames
+    opt.exit_window = 3;
+    opt.camera.fx = 400;
+    opt.camera.fy = 300;
+    opt.camera.cx = 150;
+    opt.camera.cy = 110;
+    opt.camera.depth_m = 0.8;
+    api::Tracker t(model, opt);
+    t.init(clip()[0].view(), kInit);
+    const auto paths = exot::list_frames(exot_test::demo_clip_dir());
+    int states[3] = {0, 0, 0}, edges = 0;
+    double prev_done = 0;
+    for (size_t i = 1; i < paths.size(); ++i) {
+        const api::Image im = api::load_image(paths[i]);
+        const double t_cap = 1000.0 + static_cast<double>(i);
+        const api::TrackOutput o = t.track(im.view(), t_cap);
+        INFO("frame " << o.frame);
+        ++states[static_cast<int>(o.state)];
+        edges += o.exit_event + o.return_event;
+        CHECK(o.t_capture == t_cap);
+        CHECK(o.t_done > prev_done);
+        prev_done = o.t_done;
+        CHECK(o.t_done_wall > 1.7e9);
+        CHECK(o.ms >= o.ms_network);
+        CHECK(o.width == 320);
+        CHECK(o.height == 240);
+        CHECK(o.has_offset_m);
+        CHECK((o.state == api::TrackState::Exited) == o.exit);
+        if (o.state == api::TrackState::Tracking) {
+            CHECK(o.frames_since_measured == 0);
+            CHECK(o.offset_m_x == doctest::Approx((o.box.x + o.box.w / 2 - 150) * 0.8 / 400));
+            CHECK(o.offset_m_y == doctest::Approx((o.box.y + o.box.h / 2 - 110) * 0.8 / 300));
+            CHECK(std::isfinite(o.center_offset_x));
+        } else {
+            CHECK(o.frames_since_measured > 0);
+            CHECK(std::isnan(o.offset_m_x));
+            CHECK(std::isnan(o.center_offset_x));
+        }
+    }
+    MESSAGE("tracking " << states[0] << ", held " << states[1] << ", exited " << states[2] << ", edges " << edges);
+    CHECK(states[0] > 0);
+    CHECK(states[1] + states[2] > 0);
+    CHECK(edges > 0);
+    // No capture time given: NaN back.
+    CHECK(std::isnan(t.track(clip()[1].view()).t_capture));
+    // A frame of another size: std::invalid_argument naming both sizes.
+    api::Image small;
+    small.width = 100;
+    small.height = 80;
+    small.rgb.assign(100 * 80 * 3, 7);
+    const std::string e = exot_test::error_of<std::invalid_argument>([&] { t.track(small.view()); });
+    CHECK(exot_test::contains(e, "frame is 100x80, the tracker was initialised on a 320x240 frame"));
+    // Bad options.
+    api::Options bad;
+    bad.exit_frames_on = 0;
+    CHECK_THROWS_AS(api::Tracker(model, bad), std::invalid_argument);
+    bad = api::Options();
+    bad.camera.fx = 400;
+    bad.camera.fy = 400;
+    CHECK_THROWS_AS(api::Tracker(model, bad), std::invalid_argument);  // no depth, no scale
+    CHECK(std::string(api::track_state_name(api::TrackState::Held)) == "held");
+}
+
+TEST_CASE("absurd frame sizes throw std::invalid_argument as the header says, never length_error or bad_alloc") {
+    const auto model = api::Model::load(tiny());
+    api::Tracker t(model);
+    const uint8_t pixel[4] = {0, 0, 0, 0};  // nothing behind it: the sizes must be refused unread
+    auto expect_invalid = [&](int w, int h, size_t stride, api::PixelFormat fmt) {
+        api::FrameView v;
+        v.data = pixel;
+        v.width = w;
+        v.height = h;
+        v.stride = stride;
+        v.format = fmt;
+        bool invalid = false;
+        try {
+            t.init(v, api::Box{0, 0, 1, 1});
+        } catch (const std::invalid_argument& e) {
+            invalid = true;
+            CHECK(std::string(e.what()).find("exot::api::Tracker::init: ") == 0);
+        } catch (const std::exception& e) {
+            FAIL_CHECK("threw " << typeid(e).name() << ": " << e.what());
+        }
+        CHECK_MESSAGE(invalid, w << "x" << h << " stride " << stride);
+    };
+    const int big = std::numeric_limits<int>::max();
+    expect_invalid(big, big, 0, api::PixelFormat::RGB8);          // 2^62 pixels: size_t overflow territory
+    expect_invalid(big, big, 0, api::PixelFormat::BGRA8);
+    expect_invalid(100000, 100000, 0, api::PixelFormat::GRAY8);   // 10^10 pixels: 30 GB
+    expect_invalid(8193, 8192, 0, api::PixelFormat::RGB8);        // just over 2^26
+    expect_invalid(1, big, 0, api::PixelFormat::RGB8);
+    expect_invalid(8, 8, std::numeric_limits<size_t>::max() / 2, api::PixelFormat::RGB8);  // rows beyond memory
+    CHECK_FALSE(t.initialized());
 }

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
+#include <sstream>
+#include <system_error>
 
 #include "engine/thread_pool.h"
 #include "tracker/eval/dataset.h"
 #include "tracker/io/options_file.h"
+#include "tracker/io/text_file.h"
 
 namespace exot {
 
@@ -20,6 +22,8 @@ TrackerOptions tracker_options(const CliArgs& a) {
     o.exit_window = a.integer("exit-window", o.exit_window, 1, 1 << 20);
     if (a.has("exit-threshold")) o.exit_threshold = a.number("exit-threshold", 0);
     o.exit_hold = a.integer("exit-hold", o.exit_hold, 0, 1);
+    o.exit_frames_on = a.integer("exit-frames-on", o.exit_frames_on, 1, 1 << 20);
+    o.exit_frames_off = a.integer("exit-frames-off", o.exit_frames_off, 1, 1 << 20);
     o.odin = !a.flag("no-odin");
     return o;
 }
@@ -34,9 +38,13 @@ Box parse_box(const std::string& s, const std::string& what) {
 }
 
 Box read_init_file(const std::string& dir) {
-    std::ifstream f(dir + "/init.txt");
+    const std::string path = dir + "/init.txt";
+    std::error_code ec;
+    if (!std::filesystem::exists(std::filesystem::symlink_status(path, ec)))
+        throw UsageError("--init x,y,w,h is required (no " + path + ")");
+    std::istringstream f(read_text_file(path, "the initial box file"));
     std::string line;
-    if (!f || !std::getline(f, line)) throw UsageError("--init x,y,w,h is required (no " + dir + "/init.txt)");
+    if (!std::getline(f, line)) throw UsageError("--init x,y,w,h is required (" + path + " is empty)");
     while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
     return parse_box(line, dir + "/init.txt");
 }
@@ -60,7 +68,7 @@ Box initial_box(const CliArgs& a, const std::string& sequence_dir, const std::st
 Precision precision_option(const CliArgs& a) {
     Precision p = Precision::FP32;
     if (a.has("precision") && !parse_precision(a.str("precision"), &p))
-        throw UsageError("--precision must be fp32, bf16 or int8");
+        throw UsageError("--precision must be fp32, bf16, fp32-fast, bf16-fast or int8");
     require_precision(p);
     return p;
 }

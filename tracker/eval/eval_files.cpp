@@ -3,11 +3,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
 
+#include "tracker/io/atomic_file.h"
+#include "tracker/io/text_file.h"
 #include "weights_format/key_value_text.h"
 
 namespace exot {
@@ -22,20 +23,10 @@ void make_parent(const std::string& path) {
     if (ec) throw std::runtime_error(parent.string() + ": cannot create folder (" + ec.message() + ")");
 }
 
-// Writes `text` to path.part, then renames it over `path`.
+// Complete or absent (tracker/io/atomic_file.h): a killed job leaves no cut file behind.
 void write_atomically(const std::string& path, const std::string& text) {
     make_parent(path);
-    const std::string tmp = path + ".part";
-    {
-        std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-        if (!f) throw std::runtime_error(tmp + ": cannot create file");
-        f << text;
-        f.flush();
-        if (!f) throw std::runtime_error(tmp + ": write error");
-    }
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (ec) throw std::runtime_error(path + ": cannot rename the finished file (" + ec.message() + ")");
+    write_file_atomically(path, text);
 }
 
 std::string num(double v, const char* f) {
@@ -45,20 +36,8 @@ std::string num(double v, const char* f) {
     return buf;
 }
 
-// The fewest digits that read back to the same double.
-std::string shortest(double v) {
-    if (std::isnan(v)) return "nan";
-    char buf[64];
-    for (int digits = 1; digits <= 17; ++digits) {
-        std::snprintf(buf, sizeof buf, "%.*g", digits, v + 0.0);
-        if (std::strtod(buf, nullptr) == v) break;
-    }
-    return buf;
-}
-
 std::vector<std::string> read_lines(const std::string& path) {
-    std::ifstream f(path);
-    if (!f) throw std::runtime_error(path + ": cannot open the result file");
+    std::istringstream f(read_text_file(path, "the result file"));
     std::vector<std::string> lines;
     for (std::string l; std::getline(f, l);) {
         if (!l.empty() && l.back() == '\r') l.pop_back();
@@ -128,8 +107,7 @@ void write_sequence_run(const std::string& out_dir, const std::string& name, con
         boxes += num(b.x, "%.4f") + "," + num(b.y, "%.4f") + "," + num(b.w, "%.4f") + "," + num(b.h, "%.4f") + "\n";
         times += num(r.seconds[i], "%.8f") + "\n";
     }
-    scores = "# exot eval: odin_epsilon=" + shortest(r.epsilon) + " exit_window=" + std::to_string(r.exit_window) +
-             " exit_threshold=" + shortest(r.exit_threshold) + " init_frame=" + std::to_string(r.init_frame) +
+    scores = "# exot eval: " + fingerprint_words(r.fingerprint) + " init_frame=" + std::to_string(r.init_frame) +
              "\n# conf,score,score_perturbed,score_avg,exit\n";
     // %.9g: a float reads back to the same float, so a summary from the files equals one from memory.
     for (size_t i = 0; i < n; ++i)
@@ -155,16 +133,11 @@ SequenceRun read_sequence_run(const std::string& out_dir, const std::string& nam
         ++line_no;
         if (!l.empty() && l[0] == '#') {
             // key=value settings on the first header line
-            for (const auto& [key, value] : split_key_value_words(l.substr(1))) {
-                const double v = std::strtod(value.c_str(), nullptr);
-                if (key == "odin_epsilon")
-                    r.epsilon = v;
-                else if (key == "exit_window")
-                    r.exit_window = static_cast<int>(v);
-                else if (key == "exit_threshold")
-                    r.exit_threshold = v;
-                else if (key == "init_frame")
-                    r.init_frame = static_cast<size_t>(v);
+            if (sl.empty() && line_no == 1) {
+                const auto words = split_key_value_words(l.substr(1));
+                r.fingerprint = parse_fingerprint(words);
+                for (const auto& [key, value] : words)
+                    if (key == "init_frame") r.init_frame = static_cast<size_t>(std::strtod(value.c_str(), nullptr));
             }
             continue;
         }

@@ -1,20 +1,24 @@
 #include "tracker/eval/sequence_jobs.h"
 
 #include <filesystem>
-#include <fstream>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
 #include "tracker/eval/eval_files.h"
+#include "tracker/io/text_file.h"
 
 namespace exot {
 
 std::vector<std::string> parse_sequence_selection(const std::string& spec) {
     std::vector<std::string> names;
     if (!spec.empty() && spec[0] == '@') {
-        std::ifstream f(spec.substr(1));
-        if (!f) throw std::invalid_argument("--sequences: cannot open the list file '" + spec.substr(1) + "'");
+        std::istringstream f;
+        try {
+            f.str(read_text_file(spec.substr(1), "the sequence list"));
+        } catch (const std::runtime_error& e) {
+            throw std::invalid_argument(std::string("--sequences: ") + e.what());
+        }
         for (std::string l; std::getline(f, l);) {
             while (!l.empty() && (l.back() == '\r' || l.back() == ' ' || l.back() == '\t')) l.pop_back();
             if (!l.empty() && l[0] != '#') names.push_back(l);
@@ -49,15 +53,21 @@ std::vector<SequenceJob> select_sequence_jobs(const std::vector<DatasetSplit>& s
     return jobs;
 }
 
-size_t drop_completed_sequences(std::vector<SequenceJob>& jobs) {
+size_t drop_completed_sequences(std::vector<SequenceJob>& jobs, const RunFingerprint& wanted,
+                                std::vector<std::string>& stale) {
     size_t dropped = 0;
     for (SequenceJob& j : jobs) {
         std::vector<const Sequence*> left;
         for (const Sequence* s : j.sequences) {
             bool complete = false;
             try {
-                complete = std::filesystem::exists(run_scores_path(j.out, s->name)) &&
-                           read_sequence_run(j.out, s->name, s->size()).size();
+                if (std::filesystem::exists(run_scores_path(j.out, s->name))) {
+                    const SequenceRun r = read_sequence_run(j.out, s->name, s->size());
+                    const std::string diff = fingerprint_differences(r.fingerprint, wanted);
+                    complete = diff.empty();
+                    if (!complete)
+                        stale.push_back((j.split->name.empty() ? "" : j.split->name + "/") + s->name + ": " + diff);
+                }
             } catch (const std::exception&) {
                 complete = false;  // unreadable or partial: run it again
             }

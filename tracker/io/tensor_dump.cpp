@@ -4,10 +4,10 @@
 
 #include <cerrno>
 #include <cstring>
-#include <fstream>
 #include <stdexcept>
 #include <utility>
 
+#include "tracker/io/atomic_file.h"
 #include "tracker/model/exot_network.h"
 #include "tracker/model/ood_gradient.h"
 
@@ -80,31 +80,53 @@ std::vector<DumpTensor> collect_dump(ExotNetwork& net, const OdinStepView* odin)
     out.push_back(flat("cls_logit", {1, 1, 1}, &logit, 1));
     if (OodHead* ood = net.ood_head()) {
         const OodHeadWeights& w = ood->weights();
-        DumpTensor bf = nchw("odin_batch_feat", ood->input(), sf, sf, d);
-        bf.shape = {1, d, sf * sf};
-        out.push_back(bf);
-        const int64_t r = w.in_size / 2 + w.in_size % 2;
-        out.push_back(nchw("odin_reduce", ood->reduce_out(), r, r, w.reduce));
-        out.push_back(flat("odin_pooled", {1, w.reduce}, ood->pooled(), w.reduce));
+        const bool cls = !w.has_g();
+        // The head input and its gradient in upstream's layout: (1, C, tokens) or, for hs, (1, C).
+        auto head_layout = [&](const std::string& name, const float* p) {
+            if (!w.has_reduce) return flat(name, {1, d}, p, d);
+            DumpTensor t = nchw(name, p, sf, sf, d);
+            t.shape = {1, d, sf * sf};
+            return t;
+        };
+        out.push_back(head_layout("odin_batch_feat", ood->input()));
+        if (c.ood_input == OodHeadInput::SimFeat) {
+            out.push_back(flat("sim_att", {1, st, 1}, need(net, "corner_similarity").data(), st));
+            out.push_back(flat("sim_l1norm", {1, 1, d}, net.sim_l1norm(), d));
+        }
+        if (w.has_reduce) {
+            const int64_t r = w.in_size / 2 + w.in_size % 2;
+            out.push_back(nchw("odin_reduce", ood->reduce_out(), r, r, w.reduce));
+            out.push_back(flat("odin_pooled", {1, w.reduce}, ood->pooled(), w.reduce));
+        }
+        out.push_back(flat("odin_fc0", {1, w.mlp1}, ood->fc1_out(), w.mlp1));
         out.push_back(flat("odin_fc1", {1, w.mlp2}, ood->fc2_out(), w.mlp2));
-        out.push_back(flat("odin_h", {1, w.classes}, ood->h(), w.classes));
-        const float g = ood->g(), gl = ood->g_logit();
-        out.push_back(flat("odin_g", {1, 1}, &g, 1));
-        out.push_back(flat("odin_g_logit", {1, 1}, &gl, 1));
-        out.push_back(flat("odin_f", {1, w.classes}, ood->f(), w.classes));
+        out.push_back(flat("odin_feat", {1, w.mlp2}, ood->feat(), w.mlp2));
+        if (w.type == OodHeadType::Cos) {
+            out.push_back(flat("odin_feat_norm", {1, w.mlp2}, ood->feat_norm(), w.mlp2));
+            out.push_back(flat("odin_w_norm", {w.classes, w.mlp2}, w.h_weight_norm.data(), int64_t(w.classes) * w.mlp2));
+        }
+        if (cls) {
+            out.push_back(flat("cls_logits", {1, w.classes}, ood->f(), w.classes));
+        } else {
+            out.push_back(flat("odin_h", {1, w.classes}, ood->h(), w.classes));
+            const float g = ood->g(), gl = ood->g_logit();
+            out.push_back(flat("odin_g", {1, 1}, &g, 1));
+            out.push_back(flat("odin_g_logit", {1, 1}, &gl, 1));
+            out.push_back(flat("odin_f", {1, w.classes}, ood->f(), w.classes));
+        }
         if (odin && odin->grad) {
-            for (const auto& [name, p] : {std::pair<const char*, const float*>{"odin_grad_batch_feat", odin->grad},
-                                          {"odin_grad_sign_std", odin->sign},
-                                          {"odin_batch_feat_perturbed", odin->x_hat}}) {
-                DumpTensor t = nchw(name, p, sf, sf, d);
-                t.shape = {1, d, sf * sf};
-                out.push_back(std::move(t));
-            }
+            out.push_back(head_layout("odin_grad_batch_feat", odin->grad));
+            out.push_back(head_layout("odin_grad_sign_std", odin->sign));
+            out.push_back(head_layout("odin_batch_feat_perturbed", odin->x_hat));
             const OodHead& q = *odin->perturbed;
-            const float gq = q.g();
-            out.push_back(flat("odin_h_perturbed", {1, w.classes}, q.h(), w.classes));
-            out.push_back(flat("odin_g_perturbed", {1, 1}, &gq, 1));
-            out.push_back(flat("odin_f_perturbed", {1, w.classes}, q.f(), w.classes));
+            if (cls) {
+                out.push_back(flat("cls_logits_perturbed", {1, w.classes}, q.f(), w.classes));
+            } else {
+                const float gq = q.g();
+                out.push_back(flat("odin_h_perturbed", {1, w.classes}, q.h(), w.classes));
+                out.push_back(flat("odin_g_perturbed", {1, 1}, &gq, 1));
+                out.push_back(flat("odin_f_perturbed", {1, w.classes}, q.f(), w.classes));
+            }
         }
     }
     return out;
@@ -114,18 +136,18 @@ void write_dump(const std::string& dir, const std::vector<DumpTensor>& tensors) 
     for (const std::string& p : {dir, dir + "/tensors"})
         if (::mkdir(p.c_str(), 0755) != 0 && errno != EEXIST)
             throw std::runtime_error(p + ": cannot create folder: " + std::strerror(errno));
-    std::ofstream index(dir + "/tensors.tsv");
-    index << "name\tshape\tfile\n";
+    // Every file complete or absent; the index last, so an index lists only finished tensors.
+    std::string index = "name\tshape\tfile\n";
     for (const DumpTensor& t : tensors) {
         std::string shape;
         for (int64_t s : t.shape) shape += (shape.empty() ? "" : ",") + std::to_string(s);
         const std::string file = "tensors/" + t.name + ".bin";
-        index << t.name << "\t" << shape << "\t" << file << "\n";
-        std::ofstream b(dir + "/" + file, std::ios::binary);
-        b.write(reinterpret_cast<const char*>(t.data.data()), std::streamsize(t.data.size() * sizeof(float)));
-        if (!b) throw std::runtime_error(dir + "/" + file + ": cannot write");
+        index += t.name + "\t" + shape + "\t" + file + "\n";
+        AtomicFile b(dir + "/" + file);
+        b.write(t.data.data(), t.data.size() * sizeof(float));
+        b.commit();
     }
-    if (!index) throw std::runtime_error(dir + "/tensors.tsv: cannot write");
+    write_file_atomically(dir + "/tensors.tsv", index);
 }
 
 }  // namespace exot

@@ -5,6 +5,9 @@
 // folded, activations quantised per row at run time, int32 sums dequantised in the GEMM's
 // epilogue; attention, layer norm, soft-argmax, the OOD head (forward and ODIN input gradient)
 // and the exit decision stay fp32; kernels for AVX512_VNNI, AVX-VNNI, AVX2 and a portable one).
+// The -fast variants run the 3x3 stride-1 convolutions as Winograd (kernels/conv/winograd.h):
+// fp32-fast with F(4,3) (about 1e-5 of the output scale from the direct sum, so not the parity
+// mode), bf16-fast with F(2,3) (F(4,3) amplifies bf16's rounding to several percent).
 #pragma once
 
 #include <string>
@@ -13,10 +16,19 @@ namespace exot {
 
 struct LayerStore;
 
-enum class Precision { FP32, BF16, INT8 };
+enum class Precision { FP32, BF16, FP32_FAST, BF16_FAST, INT8 };
 
+// "fp32", "bf16", "fp32-fast", "bf16-fast", "int8".
 bool parse_precision(const std::string& s, Precision* out);
 const char* precision_name(Precision p);
+// Whether p holds its weights in bf16 (and needs AVX512_BF16).
+bool precision_is_bf16(Precision p);
+// The Winograd output tile of p's 3x3 stride-1 convolutions: 4, 2, or 0 for direct convolution.
+int precision_winograd_tile(Precision p);
+
+// Attaches Winograd weights (tile m) to every 3x3 stride-1 convolution of the store that takes
+// them (use_winograd, kernels/conv/conv2d.h); before any bf16 conversion.
+void use_winograd(LayerStore& store, int m);
 
 // Throws std::runtime_error with the reason when this CPU (and the active ISA) cannot run p,
 // naming the ISA and what the CPU lacks.
