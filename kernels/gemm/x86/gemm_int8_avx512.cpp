@@ -15,6 +15,7 @@ namespace exot {
 namespace gemm_detail {
 namespace {
 
+
 // Row r from four bases (rows 0, 4, 7, 11) and the strides l and 3l: every broadcast is one
 // addressing mode, and the 14 row addresses need 6 registers instead of 14 (which spilled).
 inline const U8Quad* row_ptr(int r, const U8Quad* a0, const U8Quad* a4, const U8Quad* a7, const U8Quad* a11,
@@ -38,6 +39,13 @@ inline const U8Quad* row_ptr(int r, const U8Quad* a0, const U8Quad* a4, const U8
 }
 
 inline __m512i bcast(const U8Quad* p) { return _mm512_set1_epi32(static_cast<int>(*p)); }
+
+// acc += the u8 x s8 quad products of a and b, in place. Through the intrinsic, GCC 12 copied
+// every accumulator to a temporary and back, and mirrored it to the stack, inside the k loop
+// (measured: the kernel at about a third of the vpdpbusd peak, its time on those copies). The
+// asm ties the accumulator to one register: the k loop is 2 loads, 14 broadcasts and 28
+// vpdpbusd, nothing else.
+inline void dpbusd(__m512i& acc, __m512i a, __m512i b) { __asm__("vpdpbusd %2, %1, %0" : "+v"(acc) : "v"(a), "v"(b)); }
 
 // The int32 sums to floats: (acc - a_zero[r] * b_sum) * (a_scale[r] * b_scale), then the fp32
 // epilogue.
@@ -76,8 +84,8 @@ void tile(const Int8Tile& t) {
 #pragma GCC unroll 14
         for (int r = 0; r < R; ++r) {
             const __m512i av = bcast(row_ptr(r, a0, a4, a7, a11, l, l3));
-            c0[r] = _mm512_dpbusd_epi32(c0[r], av, b0);
-            c1[r] = _mm512_dpbusd_epi32(c1[r], av, b1);
+            dpbusd(c0[r], av, b0);
+            dpbusd(c1[r], av, b1);
         }
         ++a0;
         ++a4;
@@ -109,8 +117,8 @@ void tile_short(const Int8Tile& t) {
 #pragma GCC unroll 3
             for (int r = 0; r < R; ++r) {
                 const __m512i av = bcast(a + r * lda + u);
-                c0[u][r] = _mm512_dpbusd_epi32(c0[u][r], av, b0);
-                c1[u][r] = _mm512_dpbusd_epi32(c1[u][r], av, b1);
+                dpbusd(c0[u][r], av, b0);
+                dpbusd(c1[u][r], av, b1);
             }
         }
         a += U;
@@ -122,8 +130,8 @@ void tile_short(const Int8Tile& t) {
 #pragma GCC unroll 3
         for (int r = 0; r < R; ++r) {
             const __m512i av = bcast(a + r * lda);
-            c0[0][r] = _mm512_dpbusd_epi32(c0[0][r], av, b0);
-            c1[0][r] = _mm512_dpbusd_epi32(c1[0][r], av, b1);
+            dpbusd(c0[0][r], av, b0);
+            dpbusd(c1[0][r], av, b1);
         }
         a += 1;
         b += kPanel;
