@@ -18,8 +18,9 @@ namespace {
 
 struct Avx2Ops {
     static constexpr int kMr = 4;
-    static __m256i dot(__m256i acc, __m256i a, __m256i b) {
-        return _mm256_add_epi32(acc, _mm256_madd_epi16(_mm256_maddubs_epi16(a, b), _mm256_set1_epi16(1)));
+    static void dot(__m256i& acc, __m256i a, __m256i b) {
+        const __m256i p = _mm256_madd_epi16(_mm256_maddubs_epi16(a, b), _mm256_set1_epi16(1));
+        __asm__("vpaddd %1, %0, %0" : "+x"(acc) : "x"(p));
     }
 };
 

@@ -12,7 +12,9 @@ namespace {
 
 struct AvxVnniOps {
     static constexpr int kMr = 6;
-    static __m256i dot(__m256i acc, __m256i a, __m256i b) { return _mm256_dpbusd_avx_epi32(acc, a, b); }
+    static void dot(__m256i& acc, __m256i a, __m256i b) {
+        __asm__("%{vex%} vpdpbusd %2, %1, %0" : "+x"(acc) : "x"(a), "x"(b));
+    }
 };
 
 }  // namespace

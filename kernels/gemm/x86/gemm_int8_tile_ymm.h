@@ -1,7 +1,9 @@
 // The 256-bit int8 register tile shared by the AVX-VNNI and AVX2 microkernels: R x 16 int32 sums
 // (2 ymm per row), the dequantising store and the fp32 epilogue. A kernel supplies its
-// four-products-per-lane step as Ops::dot(acc, a_u8, b_s8) (vpdpbusd, or vpmaddubsw +
-// vpmaddwd) and kMr. Panels wider than 16 are run as 16-column slices.
+// four-products-per-lane step as Ops::dot(acc, a_u8, b_s8), acc updated in place (vpdpbusd, or
+// vpmaddubsw + vpmaddwd + vpaddd), and kMr. The steps end in inline asm that ties acc to one
+// register: with the intrinsics alone GCC 12 copied every accumulator to a temporary and back
+// and mirrored some to the stack on each k quad. Panels wider than 16 are run as 16-column slices.
 // Internal linkage: included only by the translation units built with their ISA's flags.
 #pragma once
 
@@ -85,8 +87,8 @@ void tile16(const Int8Tile& t) {
 #pragma GCC unroll 6
         for (int r = 0; r < R; ++r) {
             const __m256i av = _mm256_set1_epi32(static_cast<int>(a[r * lda]));
-            c0[r] = Ops::dot(c0[r], av, b0);
-            c1[r] = Ops::dot(c1[r], av, b1);
+            Ops::dot(c0[r], av, b0);
+            Ops::dot(c1[r], av, b1);
         }
         a += 1;
         b += bs;
