@@ -110,7 +110,39 @@ struct GemmProblem {
     // kRowScales only: B's column scales and column sums, [panels * width] each.
     const float* b_scale = nullptr;
     const int32_t* b_sum = nullptr;
+    // kRowScales only: all M rows already converted (run_gemm does it once when several tasks
+    // would each convert the same rows), staged_ld words apart, with their scales and zero points.
+    const typename Traits::AWord* staged = nullptr;
+    int64_t staged_ld = 0;
+    const float* staged_scales = nullptr;
+    const int32_t* staged_zeros = nullptr;
 };
+
+// Converts rows [m0, m0 + rows) of A (a matrix or generated rows; not a DirectConvA) into
+// buf, a_ld words apart, all of K (generated rows a tile of mr at a time, so the fp32 rows stay
+// in L1); kRowScales: with their scales and zero points.
+template <typename Traits>
+void stage_rows(const GemmProblem<Traits>& p, int mr, int64_t m0, int64_t rows, typename Traits::AWord* buf,
+                int64_t a_ld, float* row_scales, int32_t* row_zeros) {
+    auto convert = [&](const float* src, int64_t lds, int64_t r0, int64_t n) {
+        if constexpr (Traits::kRowScales)
+            Traits::convert_rows(src, lds, n, p.K, buf + r0 * a_ld, a_ld, row_scales + r0, row_zeros + r0);
+        else
+            Traits::convert_rows(src, lds, n, p.K, buf + r0 * a_ld, a_ld);
+    };
+    if (p.fill) {
+        thread_local ScratchBuffer filled;
+        const int64_t f_ld = (p.K + 15) / 16 * 16 + 16;
+        float* f = filled.get<float>(static_cast<size_t>(mr * f_ld));
+        for (int64_t r0 = 0; r0 < rows; r0 += mr) {
+            const int64_t n = std::min<int64_t>(mr, rows - r0);
+            (*p.fill)(m0 + r0, n, f, f_ld);
+            convert(f, f_ld, r0, n);
+        }
+    } else {
+        convert(p.A + m0 * p.lda, p.lda, 0, rows);
+    }
+}
 
 template <typename Traits>
 KBlocks k_blocks_of(const GemmProblem<Traits>& p) {
@@ -136,7 +168,7 @@ void run_task(const GemmProblem<Traits>& p, const typename Traits::Kernel& kern,
 
     // Where row m, word k of A is read: a_base[(m - m0) * a_ld + k - a_k0]. A direct convolution
     // reads its input in place (p.A is null then, as for generated rows: no arithmetic on it).
-    thread_local ScratchBuffer staged, filled, scales, zeros;
+    thread_local ScratchBuffer staged, scales, zeros;
     const AWord* a_base = nullptr;
     float* row_scales = nullptr;     // kRowScales: [rows]
     int32_t* row_zeros = nullptr;
@@ -145,6 +177,13 @@ void run_task(const GemmProblem<Traits>& p, const typename Traits::Kernel& kern,
     bool copy_blocks = false;   // aliasing fp32 strides: copied one K block at a time
     if (p.conv) {
         // nothing to stage
+    } else if (p.staged) {
+        a_ld = p.staged_ld;
+        a_base = p.staged + m0 * a_ld;
+        if constexpr (Traits::kRowScales) {
+            row_scales = const_cast<float*>(p.staged_scales) + m0;
+            row_zeros = const_cast<int32_t*>(p.staged_zeros) + m0;
+        }
     } else if constexpr (Traits::kAInPlace) {
         if (p.fill) {
             // Generated rows are filled once for all of K.
@@ -158,31 +197,14 @@ void run_task(const GemmProblem<Traits>& p, const typename Traits::Kernel& kern,
         }
         a_base = buf ? buf : p.A + m0 * p.lda;
     } else {
-        // The task's rows converted, all of K (generated rows a tile at a time, so the fp32
-        // rows stay in L1).
+        // The task's rows converted, all of K.
         a_ld = Traits::staged_stride(KW);
         buf = staged.get<AWord>(static_cast<size_t>(rows * a_ld));
         if constexpr (Traits::kRowScales) {
             row_scales = scales.get<float>(static_cast<size_t>(rows));
             row_zeros = zeros.get<int32_t>(static_cast<size_t>(rows));
         }
-        auto convert = [&](const float* src, int64_t lds, int64_t r0, int64_t n) {
-            if constexpr (Traits::kRowScales)
-                Traits::convert_rows(src, lds, n, p.K, buf + r0 * a_ld, a_ld, row_scales + r0, row_zeros + r0);
-            else
-                Traits::convert_rows(src, lds, n, p.K, buf + r0 * a_ld, a_ld);
-        };
-        if (p.fill) {
-            const int64_t f_ld = (p.K + 15) / 16 * 16 + 16;
-            float* f = filled.get<float>(static_cast<size_t>(mr * f_ld));
-            for (int64_t r0 = 0; r0 < rows; r0 += mr) {
-                const int64_t n = std::min<int64_t>(mr, rows - r0);
-                (*p.fill)(m0 + r0, n, f, f_ld);
-                convert(f, f_ld, r0, n);
-            }
-        } else {
-            convert(p.A + m0 * p.lda, p.lda, 0, rows);
-        }
+        stage_rows(p, mr, m0, rows, buf, a_ld, row_scales, row_zeros);
         a_base = buf;
     }
 
@@ -292,6 +314,37 @@ void run_gemm(const GemmProblem<Traits>& p, bool allow_threads) {
         threads = pool->size();
     }
     const Grid g = make_grid(p.M, p.N, kern.mr, p.width, threads, p.fill != nullptr || p.conv, p.conv);
+    if constexpr (Traits::kRowScales) {
+        // With N cut into several blocks each task would quantise its rows again (measured with
+        // the int8 encoder's 2048-wide layers: the quantisation a quarter of the GEMM's time):
+        // the rows are quantised once here, a row block per task, then shared. The same bytes.
+        if (!p.conv && !p.staged && g.bn > 1) {
+            using AWord = typename Traits::AWord;
+            thread_local ScratchBuffer rows_buf, scales_buf, zeros_buf;
+            GemmProblem<Traits> q = p;
+            q.staged_ld = Traits::staged_stride(p.k_words);
+            AWord* buf = rows_buf.get<AWord>(static_cast<size_t>(p.M * q.staged_ld));
+            float* sc = scales_buf.get<float>(static_cast<size_t>(p.M));
+            int32_t* zp = zeros_buf.get<int32_t>(static_cast<size_t>(p.M));
+            q.staged = buf;
+            q.staged_scales = sc;
+            q.staged_zeros = zp;
+            const int mr = kern.mr;
+            auto stage_block = [&](int64_t ib) {
+                const int64_t t0 = g.m_tiles * ib / g.bm, t1 = g.m_tiles * (ib + 1) / g.bm;
+                const int64_t m0 = t0 * mr, m1 = std::min<int64_t>(p.M, t1 * mr);
+                if (m1 > m0) stage_rows(p, mr, m0, m1 - m0, buf + m0 * q.staged_ld, q.staged_ld, sc + m0, zp + m0);
+            };
+            if (threads <= 1 || g.bm == 1) {
+                for (int64_t ib = 0; ib < g.bm; ++ib) stage_block(ib);
+                for (int64_t task = 0; task < g.tasks(); ++task) run_task(q, kern, g, task);
+                return;
+            }
+            pool->parallel_for(g.bm, [&](int64_t ib, int) { stage_block(ib); });
+            pool->parallel_for(g.tasks(), [&](int64_t task, int) { run_task(q, kern, g, task); });
+            return;
+        }
+    }
     if (threads <= 1 || g.tasks() == 1) {
         for (int64_t task = 0; task < g.tasks(); ++task) run_task(p, kern, g, task);
         return;

@@ -219,6 +219,43 @@ TEST_CASE("int8 gemm_packed_rows (generated rows) equals gemm_packed on the stor
     }
 }
 
+TEST_CASE("int8 gemm: N wider than one N block (rows quantised once and shared by the tasks), stored and generated rows") {
+    RestoreRuntime restore;
+    // 600 columns: more than the driver's 512-word N block at every panel width, so the grid has
+    // several N blocks even on one thread, and the rows are staged once for all of them.
+    const int64_t N = 600;
+    for (Isa level : int8_levels()) {
+        REQUIRE(set_isa_limit(level));
+        for (int64_t M : {1, 13, 14, 45}) {
+            for (int64_t K : {5, 147}) {
+                std::vector<float> W = random_vec(size_t(N * K), uint32_t(21 + K), -1.f, 1.f),
+                                   A = random_vec(size_t(M * K), uint32_t(22 + M), -2.f, 2.f),
+                                   bias = random_vec(size_t(N), 23u);
+                const PackedMatrix P = pack_weights_int8(W.data(), N, K, K);
+                GemmEpilogue ep;
+                ep.bias = bias.data();
+                ep.relu = true;
+                std::vector<float> R(size_t(M * N));
+                gemm_int8_reference(M, A.data(), K, *P.int8(), R.data(), N, ep);
+                const GemmRowFill fill = [&](int64_t m0, int64_t rows, float* dst, int64_t ld) {
+                    for (int64_t r = 0; r < rows; ++r)
+                        for (int64_t k = 0; k < K; ++k) dst[r * ld + k] = A[size_t((m0 + r) * K + k)];
+                };
+                for (int threads : {1, 2}) {
+                    set_num_threads(threads);
+                    const std::string what = std::string(isa_name(level)) + " M " + std::to_string(M) + " K " +
+                                             std::to_string(K) + " threads " + std::to_string(threads);
+                    std::vector<float> C(size_t(M * N), std::numeric_limits<float>::quiet_NaN()), G = C;
+                    gemm_packed(M, A.data(), K, P, C.data(), N, ep);
+                    expect_close(C, R, M, N, N, what);
+                    gemm_packed_rows(M, fill, P, G.data(), N, ep);
+                    CHECK_MESSAGE(C == G, what);
+                }
+            }
+        }
+    }
+}
+
 TEST_CASE("int8 gemm: quantisation error against the fp32 product, and NaN rows stay NaN") {
     RestoreRuntime restore;
     const int64_t M = 20, N = 64, K = 576;
