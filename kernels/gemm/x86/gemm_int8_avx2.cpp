@@ -40,6 +40,21 @@ void int8_quantize_rows_avx2(const float* src, int64_t lds, int64_t rows, int64_
         uint8_t* d = dst + r * ldd;
         __m256 vlo = _mm256_setzero_ps(), vhi = _mm256_setzero_ps(), bad = _mm256_setzero_ps();
         int64_t k = 0;
+        // Two independent chains for 16 floats a step (one chain waited on vminps' latency);
+        // min and max are exact, so the split changes no byte.
+        __m256 vlo2 = vlo, vhi2 = vhi, bad2 = bad;
+        for (; k + 16 <= K; k += 16) {
+            const __m256 x = _mm256_loadu_ps(s + k), y = _mm256_loadu_ps(s + k + 8);
+            bad = _mm256_or_ps(bad, _mm256_cmp_ps(_mm256_andnot_ps(sign, x), inf, _CMP_NLT_UQ));   // inf or NaN
+            bad2 = _mm256_or_ps(bad2, _mm256_cmp_ps(_mm256_andnot_ps(sign, y), inf, _CMP_NLT_UQ));
+            vlo = _mm256_min_ps(vlo, x);
+            vhi = _mm256_max_ps(vhi, x);
+            vlo2 = _mm256_min_ps(vlo2, y);
+            vhi2 = _mm256_max_ps(vhi2, y);
+        }
+        vlo = _mm256_min_ps(vlo, vlo2);
+        vhi = _mm256_max_ps(vhi, vhi2);
+        bad = _mm256_or_ps(bad, bad2);
         for (; k + 8 <= K; k += 8) {
             const __m256 x = _mm256_loadu_ps(s + k);
             bad = _mm256_or_ps(bad, _mm256_cmp_ps(_mm256_andnot_ps(sign, x), inf, _CMP_NLT_UQ));   // inf or NaN
