@@ -69,6 +69,8 @@ void quantize_row_plain(const float* s, int64_t K, uint8_t* d, float* scale, int
 
 void int8_quantize_rows(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,
                         float* scales, int32_t* zeros) {
+    if (active_isa() == Isa::Avx512)
+        return gemm_detail::int8_quantize_rows_avx512(src, lds, rows, K, dst, ldd, scales, zeros);
     if (active_isa() != Isa::Scalar)
         return gemm_detail::int8_quantize_rows_avx2(src, lds, rows, K, dst, ldd, scales, zeros);
     for (int64_t r = 0; r < rows; ++r) quantize_row_plain(src + r * lds, K, dst + r * ldd, scales + r, zeros + r);

@@ -88,10 +88,10 @@ TEST_CASE("int8 kernels: each level picks its own kernel; lower levels keep weig
     }
 }
 
-TEST_CASE("int8_quantize_rows: SIMD and plain loops give the same bytes; zero, tie, relu and non-finite rows") {
+TEST_CASE("int8_quantize_rows: SIMD (AVX2, AVX-512) and plain loops give the same bytes; zero, tie, relu and non-finite rows") {
     RestoreRuntime restore;
-    const int64_t rows = 9, lds = 123;
-    for (int64_t K : {1, 3, 4, 7, 8, 9, 31, 64, 100}) {
+    const int64_t rows = 9, lds = 1003;
+    for (int64_t K : {1, 3, 4, 7, 8, 9, 15, 16, 17, 31, 32, 33, 64, 100, 1000}) {
         std::vector<float> src = random_vec(size_t(rows * lds), uint32_t(K), -3.f, 3.f);
         for (int64_t k = 0; k < K; ++k) src[size_t(1 * lds + k)] = 0.f;   // row 1: all zero
         if (K > 2) src[size_t(2 * lds + K / 2)] = std::numeric_limits<float>::quiet_NaN();
@@ -104,7 +104,7 @@ TEST_CASE("int8_quantize_rows: SIMD and plain loops give the same bytes; zero, t
         std::vector<std::vector<uint8_t>> out;
         std::vector<std::vector<float>> sc;
         std::vector<std::vector<int32_t>> zp;
-        for (Isa isa : {Isa::Scalar, Isa::Avx2}) {
+        for (Isa isa : {Isa::Scalar, Isa::Avx2, Isa::Avx512}) {
             if (!isa_supported(isa)) continue;
             REQUIRE(set_isa_limit(isa));
             out.emplace_back(size_t(rows * ldd), 7);
@@ -136,11 +136,12 @@ TEST_CASE("int8_quantize_rows: SIMD and plain loops give the same bytes; zero, t
                 const double back = double(sc[0][size_t(r)]) * (int(q[size_t(r * ldd + k)]) - zp[0][size_t(r)]);
                 CHECK(std::fabs(back - x) <= 0.5 * sc[0][size_t(r)] * (1 + 1e-4));
             }
-        if (out.size() == 2) {
+        if (out.size() < 2) MESSAGE("K = " << K << ": no SIMD level on this CPU, only the plain loop checked");
+        for (size_t v = 1; v < out.size(); ++v) {
             for (int64_t r = 0; r < rows; ++r) {
-                for (int64_t k = 0; k < padded; ++k) CHECK(out[0][size_t(r * ldd + k)] == out[1][size_t(r * ldd + k)]);
-                CHECK((sc[0][size_t(r)] == sc[1][size_t(r)] || (std::isnan(sc[0][size_t(r)]) && std::isnan(sc[1][size_t(r)]))));
-                CHECK(zp[0][size_t(r)] == zp[1][size_t(r)]);
+                for (int64_t k = 0; k < padded; ++k) CHECK(out[0][size_t(r * ldd + k)] == out[v][size_t(r * ldd + k)]);
+                CHECK((sc[0][size_t(r)] == sc[v][size_t(r)] || (std::isnan(sc[0][size_t(r)]) && std::isnan(sc[v][size_t(r)]))));
+                CHECK(zp[0][size_t(r)] == zp[v][size_t(r)]);
             }
         }
     }

@@ -8,6 +8,9 @@
 
 #include <immintrin.h>
 
+#include <cmath>
+#include <cstring>
+
 #include "kernels/gemm/x86/gemm_tile_avx512.h"
 #include "kernels/gemm/x86/gemm_x86.h"
 
@@ -169,6 +172,62 @@ void run_tile(const Int8Tile& t) {
 }  // namespace
 
 Int8Kernel gemm_int8_kernel_avx512() { return Int8Kernel{kMr, kPanel, &run_tile}; }
+
+// As int8_quantize_rows_avx2: per row the range [min(0, min x), max(0, max x)] (min and max are
+// exact, so the vector width and the two chains change no value), then the codes with the
+// current rounding (to nearest even, as nearbyint), clamped to 0..255, K padded with the zero
+// point. The masked tail loads zeros, which cannot move a range that already holds 0.
+void int8_quantize_rows_avx512(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,
+                               float* scales, int32_t* zeros) {
+    const int64_t padded = (K + 3) / 4 * 4;
+    const __m512 inf = _mm512_set1_ps(INFINITY);
+    const __m512i q0 = _mm512_setzero_si512(), q255 = _mm512_set1_epi32(255);
+    for (int64_t r = 0; r < rows; ++r) {
+        const float* s = src + r * lds;
+        uint8_t* d = dst + r * ldd;
+        __m512 lo0 = _mm512_setzero_ps(), hi0 = lo0, lo1 = lo0, hi1 = lo0;
+        __mmask16 bad = 0;
+        int64_t k = 0;
+        for (; k + 32 <= K; k += 32) {
+            const __m512 x = _mm512_loadu_ps(s + k), y = _mm512_loadu_ps(s + k + 16);
+            bad |= _mm512_cmp_ps_mask(_mm512_abs_ps(x), inf, _CMP_NLT_UQ) |
+                   _mm512_cmp_ps_mask(_mm512_abs_ps(y), inf, _CMP_NLT_UQ);   // inf or NaN
+            lo0 = _mm512_min_ps(lo0, x);
+            hi0 = _mm512_max_ps(hi0, x);
+            lo1 = _mm512_min_ps(lo1, y);
+            hi1 = _mm512_max_ps(hi1, y);
+        }
+        for (; k < K; k += 16) {
+            const __mmask16 m = K - k >= 16 ? __mmask16(0xffff) : __mmask16((1u << (K - k)) - 1);
+            const __m512 x = _mm512_maskz_loadu_ps(m, s + k);
+            bad |= _mm512_cmp_ps_mask(_mm512_abs_ps(x), inf, _CMP_NLT_UQ);
+            lo0 = _mm512_min_ps(lo0, x);
+            hi0 = _mm512_max_ps(hi0, x);
+        }
+        const float lo = _mm512_reduce_min_ps(_mm512_min_ps(lo0, lo1));
+        const float hi = _mm512_reduce_max_ps(_mm512_max_ps(hi0, hi1));
+        const bool finite = bad == 0;
+        if (!finite || hi == lo) {
+            std::memset(d, 0, static_cast<size_t>(padded));
+            scales[r] = finite ? 0.f : NAN;
+            zeros[r] = 0;
+            continue;
+        }
+        const float inv = 255.f / (hi - lo);
+        const int zp = static_cast<int>(std::nearbyint(-lo * inv));
+        const __m512 vinv = _mm512_set1_ps(inv);
+        const __m512i vz = _mm512_set1_epi32(zp);
+        for (k = 0; k < K; k += 16) {
+            const __mmask16 m = K - k >= 16 ? __mmask16(0xffff) : __mmask16((1u << (K - k)) - 1);
+            __m512i q = _mm512_add_epi32(_mm512_cvtps_epi32(_mm512_mul_ps(_mm512_maskz_loadu_ps(m, s + k), vinv)), vz);
+            q = _mm512_min_epi32(_mm512_max_epi32(q, q0), q255);
+            _mm_mask_storeu_epi8(d + k, m, _mm512_cvtepi32_epi8(q));
+        }
+        for (k = K; k < padded; ++k) d[k] = static_cast<uint8_t>(zp);
+        scales[r] = (hi - lo) / 255.f;
+        zeros[r] = zp;
+    }
+}
 
 }  // namespace gemm_detail
 }  // namespace exot

@@ -20,6 +20,9 @@ Int8Kernel gemm_int8_kernel_avx2();     // 4 x 16, vpmaddubsw + vpmaddwd, 7-bit 
 // int8_quantize_rows (gemm_int8.h) with AVX2 (gemm_int8_avx2.cpp).
 void int8_quantize_rows_avx2(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,
                              float* scales, int32_t* zeros);
+// The same with AVX-512 (gemm_int8_avx512.cpp): 16 floats a vector, masked tails; the same bytes.
+void int8_quantize_rows_avx512(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,
+                               float* scales, int32_t* zeros);
 
 // AVX512_BF16 conversion of rows (see bf16_convert_rows in gemm_bf16.h).
 void bf16_convert_rows_avx512(const float* src, int64_t lds, int64_t rows, int64_t K, uint16_t* dst, int64_t ldd);
