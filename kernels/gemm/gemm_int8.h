@@ -1,6 +1,6 @@
 // int8 GEMM: weights (B) quantised once, symmetric per output column (scale = max |column| /
-// qmax); activations (A) quantised per row when a task stages them (dynamic, asymmetric: the
-// row's range [min(0, min x), max(0, max x)] mapped onto the uint8 codes 0..255, x = scale *
+// qmax); activations (A) quantised per row as the GEMM stages them, once per product (dynamic,
+// asymmetric: the row's range [min(0, min x), max(0, max x)] mapped onto the uint8 codes 0..255, x = scale *
 // (code - zero point)); products summed exactly in int32, and dequantised in the kernel's store
 // (the accumulator, less the row's zero point times B's column sum, times the row and column
 // scales) before the fp32 epilogue (bias, batch norm, residual, relu).

@@ -1,5 +1,6 @@
-// The int8 kernel traits of the GEMM driver (gemm_driver.h): each task quantises its A rows
-// (int8_quantize_rows: uint8 quads, one scale and one zero point per row, staged beside them), B in PackedInt8
+// The int8 kernel traits of the GEMM driver (gemm_driver.h): A rows quantised once per product (by
+// each task for its rows, or for all rows first when N has several blocks; int8_quantize_rows:
+// uint8 quads, one scale and one zero point per row, staged beside them), B in PackedInt8
 // panels, int32 sums that the kernel dequantises in its store; K blocks always the driver's own
 // (the sums are exact). Included only by baseline translation units.
 #pragma once
