@@ -146,7 +146,14 @@ std::string format_bench_report(const FrameBench& b, double peak, bool per_node)
                 b.exit_executed_macs / 1e9, frame_executed_gflops(b),
                 peak > 0 ? 100 * frame_executed_gflops(b) / peak : 0);
 
-    if (!b.twin.frame_ms.empty()) {
+    if (!b.twin.frame_ms.empty() && b.precision == Precision::INT8) {
+        const Percentiles pw = percentiles(b.twin.frame_ms);
+        appendf(o,
+                "\nint8 against fp32 (same run, same ISA level, exit-aware frame p50):\n"
+                "  %-10s %8.2f ms\n  %-10s %8.2f ms  %.2fx the fp32 frame's speed\n",
+                precision_name(b.twin_precision), pw.p50, precision_name(b.precision), pe.p50,
+                pe.p50 > 0 ? pw.p50 / pe.p50 : 0);
+    } else if (!b.twin.frame_ms.empty()) {
         const Percentiles pw = percentiles(b.twin.frame_ms);
         const bool twin_is_winograd = precision_winograd_tile(b.twin_precision) > 0;
         const double wino_ms = twin_is_winograd ? pw.p50 : pe.p50, direct_ms = twin_is_winograd ? pe.p50 : pw.p50;
@@ -266,6 +273,9 @@ std::string bench_json(const FrameBench& b, const PeakGflops& peak, int threads,
     field("peak_gflops_avx512", num(peak.avx512));
     field("peak_gflops_avx2", num(peak.avx2));
     field("peak_gflops_bf16", num(peak.bf16));
+    field("peak_gops_int8_avx512", num(peak.int8_avx512));
+    field("peak_gops_int8_avxvnni", num(peak.int8_avxvnni));
+    field("peak_gops_int8_avx2", num(peak.int8_avx2));
     field("frame_gmac", num(b.exit_macs / 1e9));
     field("frame_gflops", num(frame_gflops(b)));
     field("frame_executed_gmac", num(b.exit_executed_macs / 1e9));
@@ -301,7 +311,7 @@ std::string bench_json(const FrameBench& b, const PeakGflops& peak, int threads,
     field("notes", list(checks.notes));
     field("threads", std::to_string(threads));
     field("precision", json_string(precision_name(precision)));
-    field("isa", json_string(isa_name(active_isa())));
+    field("isa", json_string(isa_name(active_isa_level())));
     field("frames", std::to_string(frames));
     field("parallel_trackers", to_json(side));
     field("baseline", json_string(b.baseline_note));

@@ -12,6 +12,7 @@
 #include "bench/fma_peak.h"
 #include "bench/openblas_baseline.h"
 #include "engine/cpu_features.h"
+#include "kernels/gemm/gemm_int8.h"
 
 namespace exot {
 
@@ -74,8 +75,16 @@ PeakGflops measure_peak_gflops(int threads, Precision precision) {
     p.avx512 = measure_fma_peak_gflops(Isa::Avx512, threads);
     p.avx2 = measure_fma_peak_gflops(Isa::Avx2, threads);
     p.bf16 = measure_bf16_dot_peak_gflops(threads);
-    // With bf16 the fraction of peak is taken against vdpbf16ps (about twice the fp32 FMA rate).
-    p.used = precision_is_bf16(precision) ? p.bf16
+    p.int8_avx512 = measure_int8_peak_gops(Isa::Avx512, threads);
+    p.int8_avxvnni = measure_int8_peak_gops(Isa::AvxVnni, threads);
+    p.int8_avx2 = measure_int8_peak_gops(Isa::Avx2, threads);
+    const Isa q = int8_kernel_level();
+    const double int8_peak = q == Isa::Avx512 ? p.int8_avx512 : q == Isa::AvxVnni ? p.int8_avxvnni
+                           : q == Isa::Avx2 ? p.int8_avx2 : measure_fma_peak_gflops(Isa::Scalar, threads);
+    // With bf16 the fraction of peak is taken against vdpbf16ps (about twice the fp32 FMA rate),
+    // with int8 against its kernel level's int8 instruction (vpdpbusd: four times the FMA's).
+    p.used = precision_is_bf16(precision)   ? p.bf16
+             : precision == Precision::INT8 ? int8_peak
              : active_isa() == Isa::Avx512 ? p.avx512
              : active_isa() == Isa::Avx2   ? p.avx2
                                            : measure_fma_peak_gflops(Isa::Scalar, threads);
@@ -88,6 +97,7 @@ Precision winograd_twin(Precision p) {
         case Precision::FP32_FAST: return Precision::FP32;
         case Precision::BF16: return Precision::BF16_FAST;
         case Precision::BF16_FAST: return Precision::BF16;
+        case Precision::INT8: return Precision::FP32;   // int8 against fp32 on the same level
     }
     return p;
 }

@@ -113,7 +113,10 @@ struct Options {
 // linear layer to it, with fp32 sums (about twice as fast; needs a CPU with AVX512_BF16).
 // FP32_FAST and BF16_FAST run the 3x3 stride-1 convolutions as Winograd (fewer products,
 // results within about 1e-5 (fp32) of the direct convolution's scale; not the parity mode).
-enum class Precision { FP32, BF16, FP32_FAST, BF16_FAST };
+// INT8 quantises the convolution and linear weights per output channel and the activations
+// entering them per row at run time (no calibration step), with exact int32 sums; it runs on
+// AVX512_VNNI, AVX-VNNI, AVX2 and portable kernels (at the AVX-512 level it needs AVX512_VNNI).
+enum class Precision { FP32, BF16, FP32_FAST, BF16_FAST, INT8 };
 
 // Loaded, packed weights. Immutable once loaded: any number of Trackers, in any threads,
 // share one Model.

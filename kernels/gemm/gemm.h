@@ -3,10 +3,10 @@
 //
 // One driver serves every element type (gemm_driver.h: blocking, the task grid over the global
 // pool, the staging of A, K blocks), a template over kernel traits: fp32 here
-// (gemm_fp32_traits.h), bf16 in gemm_bf16.h. Around it:
+// (gemm_fp32_traits.h), bf16 in gemm_bf16.h, int8 in gemm_int8.h. Around it:
 //   gemm_epilogue.h        how the epilogue below is spread over the K blocks (written once)
 //   gemm_tile.h            the tile interface of the microkernels
-//   gemm_pack.cpp          fp32 packing; gemm_bf16_pack.cpp the bf16 one
+//   gemm_pack.cpp          fp32 packing; gemm_bf16_pack.cpp, gemm_int8_pack.cpp the others
 //   gemm_portable_kernels  the plain C++ microkernels; x86/ the AVX2 and AVX-512 ones
 // The output is cut into (M-block x N-block) tasks; inside a task K is cut into blocks of about
 // 256 so one B panel slice (kc x 32) stays in L1 while the register tiles of A stream past it
@@ -26,6 +26,7 @@
 namespace exot {
 
 struct PackedBf16;   // kernels/gemm/gemm_bf16.h
+struct PackedInt8;   // kernels/gemm/gemm_int8.h
 
 // Applied to the product in this order: + bias[n], + residual[m*ldr + n], relu (with
 // post_scale: + bias, * post_scale, + post_shift, + residual, relu). The bias joins the first
@@ -85,10 +86,17 @@ public:
         bf16_ = std::move(b);
         if (bf16_) data_.reset();
     }
+    // The same for int8 weights (convert_to_int8, kernels/gemm/gemm_int8.h).
+    const PackedInt8* int8() const { return int8_.get(); }
+    void set_int8(std::shared_ptr<const PackedInt8> q) {
+        int8_ = std::move(q);
+        if (int8_) data_.reset();
+    }
 
 private:
     AlignedPtr data_;
     std::shared_ptr<const PackedBf16> bf16_;
+    std::shared_ptr<const PackedInt8> int8_;
     int64_t n_ = 0, k_ = 0;
     Isa isa_ = Isa::Scalar;
     int width_ = 16;

@@ -98,7 +98,8 @@ TEST_CASE("the run fingerprint: written, read back, and what differs") {
     const std::string words = exot::fingerprint_words(f);
     CHECK(words ==
           "odin_epsilon=0.0025 exit_window=20 exit_threshold=-1.4379124343395233 exit_hold=1 odin=1 "
-          "exit_frames_on=1 exit_frames_off=1 hold_threshold=exit_threshold weights=fnv1a64:0123456789abcdef:42");
+          "exit_frames_on=1 exit_frames_off=1 hold_threshold=exit_threshold precision=fp32 "
+          "weights=fnv1a64:0123456789abcdef:42");
     const exot::RunFingerprint back = exot::parse_fingerprint(exot::split_key_value_words(words + " init_frame=3"));
     CHECK(back.recorded);
     CHECK(exot::fingerprint_differences(back, f).empty());
@@ -113,6 +114,24 @@ TEST_CASE("the run fingerprint: written, read back, and what differs") {
     g = f;
     g.settings.epsilon = std::nextafter(0.0025, 1.0);
     CHECK(exot::fingerprint_differences(f, g) == "odin_epsilon 0.0025 -> 0.0025000000000000005");
+    // int8 results never pass for fp32 ones (nor the other way round).
+    g = f;
+    g.precision = exot::Precision::INT8;
+    CHECK(exot::fingerprint_differences(f, g) == "precision fp32 -> int8");
+    const exot::RunFingerprint back8 = exot::parse_fingerprint(exot::split_key_value_words(exot::fingerprint_words(g)));
+    CHECK(back8.recorded);
+    CHECK(back8.precision == exot::Precision::INT8);
+    CHECK(exot::fingerprint_differences(back8, f) == "precision int8 -> fp32");
+    // A line written before the precision was recorded (every run fp32 then) reads as fp32; a
+    // precision this build does not know is never taken as matching.
+    std::string no_precision = exot::fingerprint_words(f);
+    no_precision.erase(no_precision.find(" precision=fp32"), 15);
+    const exot::RunFingerprint before = exot::parse_fingerprint(exot::split_key_value_words(no_precision));
+    CHECK(before.recorded);
+    CHECK(exot::fingerprint_differences(before, f).empty());
+    std::string unknown = exot::fingerprint_words(f);
+    unknown.replace(unknown.find("precision=fp32"), 14, "precision=fp4");
+    CHECK_FALSE(exot::parse_fingerprint(exot::split_key_value_words(unknown)).recorded);
     // A settings line without the fingerprint (older files) is never taken as matching.
     const exot::RunFingerprint old = exot::parse_fingerprint(
         exot::split_key_value_words("odin_epsilon=0.0025 exit_window=20 exit_threshold=-1.4379124343395233"));

@@ -14,6 +14,7 @@ inline exot::Precision internal_precision(Precision p) {
         case Precision::BF16: return exot::Precision::BF16;
         case Precision::FP32_FAST: return exot::Precision::FP32_FAST;
         case Precision::BF16_FAST: return exot::Precision::BF16_FAST;
+        case Precision::INT8: return exot::Precision::INT8;
         case Precision::FP32: break;
     }
     return exot::Precision::FP32;
@@ -24,6 +25,7 @@ inline Precision api_precision(exot::Precision p) {
         case exot::Precision::BF16: return Precision::BF16;
         case exot::Precision::FP32_FAST: return Precision::FP32_FAST;
         case exot::Precision::BF16_FAST: return Precision::BF16_FAST;
+        case exot::Precision::INT8: return Precision::INT8;
         case exot::Precision::FP32: break;
     }
     return Precision::FP32;

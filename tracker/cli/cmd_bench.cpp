@@ -24,12 +24,12 @@ namespace {
 
 const char* kBenchUsage =
     "usage: exot bench --weights W.exot [--frames DIR] [--threads N] [--frames-count N] [--json FILE]\n"
-    "                  [--isa avx512|avx2|scalar] [--precision fp32|bf16|fp32-fast|bf16-fast] [--no-baseline]\n"
-    "                  [--no-twin] [--contend] [--nodes] [--trackers T]\n"
+    "                  [--isa avx512|avxvnni|avx2|scalar] [--precision fp32|bf16|fp32-fast|bf16-fast|int8]\n"
+    "                  [--no-baseline] [--no-twin] [--contend] [--nodes] [--trackers T]\n"
     "DIR defaults to data/demo_clip (the bundled clip); frames are cycled if N exceeds them.\n"
     "--no-baseline skips the OpenBLAS baseline run; --nodes prints every conv and GEMM node.\n"
     "The exit-aware frame is also timed with the other 3x3 convolution algorithm (fp32 <-> fp32-fast,\n"
-    "bf16 <-> bf16-fast: direct against Winograd) unless --no-twin.\n"
+    "bf16 <-> bf16-fast: direct against Winograd; int8 against fp32 on the same ISA level) unless --no-twin.\n"
     "--contend also times it while a spinning thread keeps one core busy, and prints the ratio.\n"
     "--trackers T also measures T trackers side by side (1 thread each, one model) against one alone.\n"
     "Progress goes to stderr; the FMA peak is measured before and after the frames, with a warning\n"
@@ -38,7 +38,8 @@ const char* kBenchUsage =
     "--frames-count N  frames measured after the warm-up (default 40); --threads N  threads of the\n"
     "network (default: the hardware threads); --json FILE  the figures as JSON; --isa  the kernels'\n"
     "instruction set (default: the best this CPU has, or EXOT_ISA); --precision  the\n"
-    "network's arithmetic (bf16 and bf16-fast need AVX512_BF16; the -fast ones use Winograd).";
+    "network's arithmetic (bf16 and bf16-fast need AVX512_BF16; the -fast ones use Winograd; int8 needs\n"
+    "AVX512_VNNI at isa avx512, and its fraction of peak is taken against the int8 peak loop of its level).";
 
 }  // namespace
 
@@ -54,15 +55,13 @@ int cmd_bench(int argc, char** argv) {
     const int threads = a.integer("threads", default_threads(), 1, 256);
     const int count = a.integer("frames-count", 40, 1, 1000000);
     const int side_by_side = a.has("trackers") ? a.integer("trackers", 2, 2, 64) : 0;
-    const std::string precision = a.str("precision", "fp32");
-    Precision prec;
-    if (!parse_precision(precision, &prec)) throw UsageError("--precision must be fp32, bf16, fp32-fast or bf16-fast");
     if (a.has("isa")) {
         Isa isa;
-        if (!parse_isa(a.str("isa"), &isa)) throw UsageError("--isa must be avx512, avx2 or scalar");
+        if (!parse_isa(a.str("isa"), &isa)) throw UsageError("--isa must be avx512, avxvnni, avx2 or scalar");
         if (!set_isa_limit(isa)) throw UsageError(std::string("this CPU has no ") + a.str("isa"));
     }
-    require_precision(prec);
+    const Precision prec = precision_option(a);
+    const std::string precision = precision_name(prec);
     // Checked before the minutes of measuring, not after.
     if (a.has("json")) {
         try {
@@ -79,12 +78,14 @@ int cmd_bench(int argc, char** argv) {
     const Box init = read_init_file(dir);
 
     std::printf("exot bench: %s, %d threads, isa %s, precision %s, %d timed frames from %s\n", weights_path.c_str(),
-                threads, isa_name(active_isa()), precision.c_str(), count, dir.c_str());
+                threads, isa_name(active_isa_level()), precision.c_str(), count, dir.c_str());
     std::fprintf(stderr, "exot bench: measuring the FMA peak\n");
     const PeakGflops peak = measure_peak_gflops(threads, prec);
     std::printf("FMA peak (register-only loop, %d threads): avx512 %.1f GFLOP/s, avx2 %.1f GFLOP/s, "
-                "avx512_bf16 vdpbf16ps %.1f GFLOP/s; using %.1f\n",
-                threads, peak.avx512, peak.avx2, peak.bf16, peak.used);
+                "avx512_bf16 vdpbf16ps %.1f GFLOP/s; int8 peak: vpdpbusd zmm %.1f GOP/s, vpdpbusd ymm %.1f GOP/s, "
+                "vpmaddubsw %.1f GOP/s; using %.1f\n",
+                threads, peak.avx512, peak.avx2, peak.bf16, peak.int8_avx512, peak.int8_avxvnni, peak.int8_avx2,
+                peak.used);
 
     FrameBenchSettings settings;
     settings.weights_path = weights_path;

@@ -24,6 +24,7 @@ const char* kCalibrateUsage =
     "usage: exot calibrate --weights W.exot --data DIR [--data DIR ...] [--epsilons E1,E2,...] [--halve]\n"
     "                      [--exit-window W] [--exit-hold 0|1] [--exit-frames-on N] [--exit-frames-off N]\n"
     "                      [--rounds N] [--target-tpr F] [--out options.txt] [--threads N]\n"
+    "                      [--precision fp32|bf16|fp32-fast|bf16-fast|int8]\n"
     "\n"
     "Each DIR is a sequence folder (frames in DIR/img/ or DIR itself, one x,y,w,h line per frame in\n"
     "groundtruth_rect.txt or groundtruth.txt; w or h <= 0, -1,-1,-1,-1 or NaN = target absent) or a\n"
@@ -54,7 +55,8 @@ const char* kCalibrateUsage =
     "--out writes odin_epsilon, exit_threshold, exit_window, exit_hold, hold_threshold and the\n"
     "hysteresis as 'key = value' lines for 'exot track --config FILE' and 'exot eval --config FILE'.\n"
     "--weights W.exot  the model; --data DIR  a sequence folder or a TREK-150 root (repeatable);\n"
-    "--threads N  threads of the network (default: the hardware threads).";
+    "--threads N  threads of the network (default: the hardware threads); --precision P  the network's\n"
+    "arithmetic, as exot track (calibrate with the precision the robot will run: int8 moves the scores).";
 
 const std::vector<double> kDefaultEpsilons = {0.0025, 0.005, 0.01, 0.02, 0.04, 0.08};
 
@@ -132,7 +134,7 @@ PhiSearch fixed_point_phi(EpsilonPasses& passes, double epsilon, double file_thr
 
 int cmd_calibrate(int argc, char** argv) {
     CliArgs a(argc, argv, {"weights", "data", "epsilons", "exit-window", "exit-hold", "out", "threads", "target-tpr",
-                                 "exit-frames-on", "exit-frames-off", "rounds"}, {"halve", "help"});
+                                 "exit-frames-on", "exit-frames-off", "rounds", "precision"}, {"halve", "help"});
     if (a.flag("help")) {
         std::puts(kCalibrateUsage);
         return 0;
@@ -173,7 +175,7 @@ int cmd_calibrate(int argc, char** argv) {
     std::vector<Sequence> seqs;
     for (const std::string& d : data)
         for (Sequence& s : read_dataset(d)) seqs.push_back(std::move(s));
-    const auto weights = ExotWeights::load(weights_path);
+    const auto weights = ExotWeights::load(weights_path, precision_option(a));
     const int window = window_opt >= 1 ? window_opt : weights->cfg.exit_window;
     const int hold = hold_opt >= 0 ? hold_opt : (weights->cfg.exit_hold ? 1 : 0);
 

@@ -40,8 +40,8 @@ const char* kEvalUsage =
     "usage: exot eval --weights W.exot --dataset trek150|rmot --root DIR --out DIR [--sequences LIST]\n"
     "                 [--jobs N] [--json FILE] [--upstream-compatible] [--threads N] [--config OPTIONS.txt]\n"
     "                 [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--exit-hold 0|1] [--no-odin]\n"
-    "                 [--no-plots] [--resume] [--shard K/N] [--sweep KEY=V1,V2,...]...\n"
-    "                 [--exit-frames-on N] [--exit-frames-off N]\n"
+    "                 [--no-plots] [--resume] [--precision fp32|bf16|fp32-fast|bf16-fast|int8]\n"
+    "                 [--shard K/N] [--sweep KEY=V1,V2,...]... [--exit-frames-on N] [--exit-frames-off N]\n"
     "       exot eval --merge OUT --dataset trek150|rmot --root DIR [--weights W.exot and settings]\n"
     "                 [--sequences LIST] [--json FILE] [--upstream-compatible] [--no-plots] [--sweep ...]\n"
     "                 [SHARD_OUT ...]\n"
@@ -73,6 +73,8 @@ const char* kEvalUsage =
     "--config FILE: odin_epsilon, exit_threshold, exit_window as 'exot calibrate --out' writes them;\n"
     "--epsilon E, --exit-window W, --exit-threshold PHI, --exit-hold 0|1 override it and the weights\n"
     "file's defaults; --no-odin: no ODIN perturbation (the exit decision uses the plain score).\n"
+    "--precision P: the network's number format (as exot track; default fp32), recorded with the results,\n"
+    "so --resume and --merge never mix results of two precisions.\n"
     "--child, --progress-file FILE, --weights-fingerprint FP: internal, how --jobs starts its child processes.";
 
 std::string exact(double v) {
@@ -85,7 +87,8 @@ struct EvalContext {
     const CliArgs* args;
     Benchmark bench;
     std::string weights_path, weights_fp;
-    std::shared_ptr<const ExotWeights> weights;
+    std::shared_ptr<const ExotWeights> weights;   // loaded in `precision` (fp32 for --merge, which runs nothing)
+    Precision precision = Precision::FP32;
     int jobs = 1, threads = 1;
     bool upstream = false, plots = true;
     std::optional<ShardSpec> shard;
@@ -95,7 +98,7 @@ struct EvalContext {
 // these weights and settings), in this process or in --jobs children.
 void track(const EvalContext& c, const TrackerOptions& opt, std::vector<SequenceJob> work, const std::string& out) {
     const CliArgs& a = *c.args;
-    const RunFingerprint wanted = run_fingerprint(c.weights_fp, c.weights->cfg, opt);
+    const RunFingerprint wanted = run_fingerprint(c.weights_fp, c.weights->cfg, opt, c.precision);
     std::vector<std::string> stale;
     const size_t reused = a.flag("resume") ? drop_completed_sequences(work, wanted, stale) : 0;
     for (const std::string& s : stale)
@@ -117,7 +120,8 @@ void track(const EvalContext& c, const TrackerOptions& opt, std::vector<Sequence
                                          "--exit-window", std::to_string(r.exit_window), "--exit-threshold",
                                          exact(r.exit_threshold), "--exit-hold", r.exit_hold ? "1" : "0",
                                          "--exit-frames-on", std::to_string(r.exit_frames_on),
-                                         "--exit-frames-off", std::to_string(r.exit_frames_off)};
+                                         "--exit-frames-off", std::to_string(r.exit_frames_off),
+                                         "--precision", precision_name(c.precision)};
         // The options file may set hold_threshold, which has no flag; the flags above override the rest.
         if (a.has("config")) base.push_back("--config"), base.push_back(a.str("config"));
         if (!r.odin) base.push_back("--no-odin");
@@ -137,7 +141,7 @@ int cmd_eval(int argc, char** argv) {
     CliArgs a(argc, argv,
               {"weights", "dataset", "root", "out", "sequences", "jobs", "json", "threads", "config", "epsilon",
                "exit-window", "exit-threshold", "exit-hold", "progress-file", "shard", "merge", "sweep",
-               "weights-fingerprint", "exit-frames-on", "exit-frames-off"},
+               "weights-fingerprint", "exit-frames-on", "exit-frames-off", "precision"},
               {"upstream-compatible", "no-plots", "no-odin", "resume", "child", "help"});
     if (a.flag("help")) {
         std::puts(kEvalUsage);
@@ -151,7 +155,7 @@ int cmd_eval(int argc, char** argv) {
             if (a.has(k)) throw UsageError(std::string("--merge does no tracking: leave out --") + k);
         if (a.flag("resume")) throw UsageError("--merge does no tracking: leave out --resume");
         if (!a.has("weights"))
-            for (const char* k : {"config", "epsilon", "exit-window", "exit-threshold", "exit-hold"})
+            for (const char* k : {"config", "epsilon", "exit-window", "exit-threshold", "exit-hold", "precision"})
                 if (a.has(k))
                     throw UsageError(std::string("--merge: --") + k +
                                      " is checked against the results only together with --weights");
@@ -172,6 +176,7 @@ int cmd_eval(int argc, char** argv) {
     c.upstream = a.flag("upstream-compatible");
     c.plots = !a.flag("no-plots");
     const TrackerOptions opt = tracker_options(a);
+    c.precision = precision_option(a);
     std::vector<SweepSetting> sweep;
     try {
         if (a.has("shard")) c.shard = parse_shard(a.str("shard"));
@@ -206,7 +211,7 @@ int cmd_eval(int argc, char** argv) {
     if (!c.weights_path.empty()) {
         c.weights_fp = child && a.has("weights-fingerprint") ? a.str("weights-fingerprint")
                                                               : weights_fingerprint(c.weights_path);
-        c.weights = ExotWeights::load(c.weights_path);
+        c.weights = ExotWeights::load(c.weights_path, merge ? Precision::FP32 : c.precision);
     }
 
     if (child) {
@@ -225,7 +230,7 @@ int cmd_eval(int argc, char** argv) {
         if (sweeping) std::printf("%s== %s -> %s\n", results.empty() ? "" : "\n", setting.label.c_str(), out_s.c_str());
         if (merge) {
             std::optional<RunFingerprint> given;
-            if (c.weights) given = run_fingerprint(c.weights_fp, c.weights->cfg, opt_s);
+            if (c.weights) given = run_fingerprint(c.weights_fp, c.weights->cfg, opt_s, c.precision);
             std::vector<std::string> extra;
             for (const std::string& f : a.positional()) extra.push_back(sweeping ? f + "/" + setting.label : f);
             const RunFingerprint fp = gather_shard_results(work, out_s, extra, given ? &*given : nullptr);

@@ -51,6 +51,9 @@ const char* kTrackUsage =
     "fp32 sums (AVX512_BF16 only; an error elsewhere); fp32, the default, is the parity mode.\n"
     "fp32-fast and bf16-fast run the 3x3 stride-1 convolutions as Winograd F(4,3) / F(2,3) (fewer\n"
     "products, results a little further from the reference than fp32's; see the README).\n"
+    "--precision int8 quantises the convolution and linear weights per output channel and their inputs\n"
+    "per row at run time, with int32 sums (AVX512_VNNI, AVX-VNNI, AVX2 or portable kernels; README,\n"
+    "Precision).\n"
     "--weights W.exot: the model. --threads N: threads of the network (default: the hardware threads).\n"
     "--epsilon E: the ODIN step; --exit-window W: frames in the moving average of the perturbed score;\n"
     "--exit-threshold PHI: exit when that average is below PHI (defaults: the weights file's).\n"
@@ -185,10 +188,7 @@ namespace {
 
 int run_track(const CliArgs& a, bool jsonl, bool* stdout_ok) {
     const std::string weights = a.required("weights");
-    Precision precision = Precision::FP32;
-    if (a.has("precision") && !parse_precision(a.str("precision"), &precision))
-        throw UsageError("--precision must be fp32, bf16, fp32-fast or bf16-fast");
-    require_precision(precision);   // before opening the source
+    const Precision precision = precision_option(a);   // before opening the source
     if (a.has("frames") == a.has("camera")) throw UsageError("give exactly one of --frames DIR|VIDEO and --camera N|PATH");
     if (!a.has("out") && !jsonl && !a.has("visualize"))
         throw UsageError("nothing to write: give --out results.tsv, --jsonl and/or --visualize OUT");

@@ -23,7 +23,7 @@ namespace exot {
 namespace {
 
 const char* kTraxUsage =
-    "usage: exot trax --weights W.exot [--threads N] [--precision fp32|bf16] [--config OPTIONS.txt]\n"
+    "usage: exot trax --weights W.exot [--threads N] [--precision P] [--config OPTIONS.txt]\n"
     "                 [--epsilon E] [--exit-window W] [--exit-threshold PHI] [--exit-hold 0|1] [--no-odin]\n"
     "                 [--connect-timeout S]\n"
     "Serves the tracker to a TraX client (protocol version 3, e.g. the VOT toolkit) over stdin/stdout;\n"
@@ -35,7 +35,7 @@ const char* kTraxUsage =
     "trax.reason is sent when possible, the reason goes to stderr, the exit code is 1.\n"
     "--weights      the model file (.exot)\n"
     "--threads N    threads of the network (default: the machine's hardware threads)\n"
-    "--precision    fp32 (default, the parity mode) or bf16 (AVX512_BF16 only; an error elsewhere)\n"
+    "--precision    fp32 (default, the parity mode), bf16 (AVX512_BF16 only), fp32-fast, bf16-fast or int8\n"
     "--config FILE  odin_epsilon, exit_threshold, exit_window ('key = value' lines, as\n"
     "               'exot calibrate --out' writes them); the options below override it\n"
     "--epsilon E    the ODIN step (default: the weights file's)\n"
@@ -101,9 +101,7 @@ int cmd_trax(int argc, char** argv) {
     }
     if (!a.positional().empty()) throw UsageError("unexpected argument '" + a.positional()[0] + "'");
     const std::string weights_path = a.required("weights");
-    Precision precision = Precision::FP32;
-    if (a.has("precision") && !parse_precision(a.str("precision"), &precision))
-        throw UsageError("--precision must be fp32 or bf16");
+    const Precision precision = precision_option(a);
     const TrackerOptions opt = tracker_options(a);
     set_num_threads(a.integer("threads", default_threads(), 1, 256));
     const double connect_timeout = a.number("connect-timeout", 30);

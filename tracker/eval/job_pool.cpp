@@ -195,6 +195,7 @@ void run_jobs_in_process(const std::shared_ptr<const ExotWeights>& weights, cons
                 }
             });
             r.fingerprint.weights = weights_fp;
+            r.fingerprint.precision = weights->precision;
             write_sequence_run(j.out, s->name, r);
             write_progress_file(progress_file, Done{done, k});
             if (show_progress && !progress.tty()) progress.update(done, what + " done", true);

@@ -45,10 +45,12 @@ std::string weights_fingerprint(const std::string& path) {
     return out;
 }
 
-RunFingerprint run_fingerprint(const std::string& weights_fp, const ExotConfig& config, const TrackerOptions& opt) {
+RunFingerprint run_fingerprint(const std::string& weights_fp, const ExotConfig& config, const TrackerOptions& opt,
+                               Precision precision) {
     RunFingerprint f;
     f.weights = weights_fp;
     f.settings = resolve_settings(config, opt);
+    f.precision = precision;
     f.recorded = true;
     return f;
 }
@@ -64,7 +66,7 @@ std::string fingerprint_words(const RunFingerprint& f) {
            " exit_threshold=" + shortest(s.exit_threshold) + " exit_hold=" + (s.exit_hold ? "1" : "0") +
            " odin=" + (s.odin ? "1" : "0") + " exit_frames_on=" + std::to_string(s.exit_frames_on) +
            " exit_frames_off=" + std::to_string(s.exit_frames_off) + " hold_threshold=" + hold_text(s.hold_threshold) +
-           " weights=" + (f.weights.empty() ? "unknown" : f.weights);
+           " precision=" + precision_name(f.precision) + " weights=" + (f.weights.empty() ? "unknown" : f.weights);
 }
 
 RunFingerprint parse_fingerprint(const std::vector<std::pair<std::string, std::string>>& words) {
@@ -90,6 +92,8 @@ RunFingerprint parse_fingerprint(const std::vector<std::pair<std::string, std::s
             f.settings.exit_frames_off = static_cast<int>(v), seen |= 128;
         else if (key == "hold_threshold")
             f.settings.hold_threshold = value == "exit_threshold" ? NAN : v, seen |= 256;
+        else if (key == "precision" && !parse_precision(value, &f.precision))
+            seen |= 1 << 30;   // a precision this build does not know: not a fingerprint it can match
     }
     f.recorded = seen == 511 && !f.weights.empty();
     return f;
@@ -111,6 +115,7 @@ std::string fingerprint_differences(const RunFingerprint& a, const RunFingerprin
     item("exit_frames_on", std::to_string(s.exit_frames_on), std::to_string(t.exit_frames_on));
     item("exit_frames_off", std::to_string(s.exit_frames_off), std::to_string(t.exit_frames_off));
     item("hold_threshold", hold_text(s.hold_threshold), hold_text(t.hold_threshold));
+    item("precision", precision_name(a.precision), precision_name(b.precision));
     return o;
 }
 

@@ -8,12 +8,15 @@
 #include <vector>
 
 #include "tracker/core/tracking_loop.h"
+#include "tracker/model/precision.h"
 
 namespace exot {
 
 struct RunFingerprint {
     std::string weights;  // weights_fingerprint() of the file; "" when not recorded
     ResolvedSettings settings;
+    // The network's number format: int8 and fp32 results of the same weights are never mixed.
+    Precision precision = Precision::FP32;
     bool recorded = false;  // all settings were read from a file (false for files without them)
 };
 
@@ -22,14 +25,16 @@ struct RunFingerprint {
 // a file it cannot read.
 std::string weights_fingerprint(const std::string& path);
 
-// The fingerprint a run with these weights and options records.
-RunFingerprint run_fingerprint(const std::string& weights_fp, const ExotConfig& config, const TrackerOptions& opt);
+// The fingerprint a run with these weights, options and precision records.
+RunFingerprint run_fingerprint(const std::string& weights_fp, const ExotConfig& config, const TrackerOptions& opt,
+                               Precision precision);
 
 // The key=value words of the scores file's settings line: odin_epsilon, exit_window,
 // exit_threshold (shortest round-trip decimal), exit_hold, odin (0/1), exit_frames_on,
-// exit_frames_off, hold_threshold, weights.
+// exit_frames_off, hold_threshold, precision, weights.
 std::string fingerprint_words(const RunFingerprint& f);
-// Reads them back from the key=value pairs of that line; `recorded` says whether all were there.
+// Reads them back from the key=value pairs of that line; `recorded` says whether all were there
+// (a line without precision= was written before it was recorded, when every run was fp32).
 RunFingerprint parse_fingerprint(const std::vector<std::pair<std::string, std::string>>& words);
 
 // What differs, one "key a -> b" item per setting ("" when they are equal); `a` is the

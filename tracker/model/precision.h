@@ -1,6 +1,10 @@
 // The arithmetic the network's weights are prepared for: fp32 (the default, the parity mode that
-// reproduces PyTorch's rounding) or bf16 (weights held in bfloat16, activations rounded to bf16 as
-// each GEMM stages them, sums and everything outside the GEMMs in fp32; needs AVX512_BF16).
+// reproduces PyTorch's rounding), bf16 (weights held in bfloat16, activations rounded to bf16 as
+// each GEMM stages them, sums and everything outside the GEMMs in fp32; needs AVX512_BF16) or
+// int8 (convolution and linear weights quantised per output channel after the batch norms are
+// folded, activations quantised per row at run time, int32 sums dequantised in the GEMM's
+// epilogue; attention, layer norm, soft-argmax, the OOD head (forward and ODIN input gradient)
+// and the exit decision stay fp32; kernels for AVX512_VNNI, AVX-VNNI, AVX2 and a portable one).
 // The -fast variants run the 3x3 stride-1 convolutions as Winograd (kernels/conv/winograd.h):
 // fp32-fast with F(4,3) (about 1e-5 of the output scale from the direct sum, so not the parity
 // mode), bf16-fast with F(2,3) (F(4,3) amplifies bf16's rounding to several percent).
@@ -12,9 +16,9 @@ namespace exot {
 
 struct LayerStore;
 
-enum class Precision { FP32, BF16, FP32_FAST, BF16_FAST };
+enum class Precision { FP32, BF16, FP32_FAST, BF16_FAST, INT8 };
 
-// "fp32", "bf16", "fp32-fast", "bf16-fast".
+// "fp32", "bf16", "fp32-fast", "bf16-fast", "int8".
 bool parse_precision(const std::string& s, Precision* out);
 const char* precision_name(Precision p);
 // Whether p holds its weights in bf16 (and needs AVX512_BF16).
@@ -26,12 +30,16 @@ int precision_winograd_tile(Precision p);
 // them (use_winograd, kernels/conv/conv2d.h); before any bf16 conversion.
 void use_winograd(LayerStore& store, int m);
 
-// Throws std::runtime_error with the reason when this CPU (and the active ISA) cannot run p.
+// Throws std::runtime_error with the reason when this CPU (and the active ISA) cannot run p,
+// naming the ISA and what the CPU lacks.
 void require_precision(Precision p);
 
 // Switches every convolution and packed matrix of the store to bf16 (after the model is built,
 // before any graph runs). The input-gradient convolutions of the ODIN step stay fp32: only the
 // sign of the gradient is used, and bf16 would flip the sign of its small components.
 void convert_to_bf16(LayerStore& store);
+// The same to int8 (the ODIN input gradient keeps its own fp32 weights, as with bf16).
+// ExotWeights::load converts the store before the OOD head is added: the head stays fp32.
+void convert_to_int8(LayerStore& store);
 
 }  // namespace exot
