@@ -20,24 +20,18 @@
 #include "engine/cpu_features.h"
 #include "engine/thread_pool.h"
 #include "tests/support/clip_a.h"
+#include "tests/support/precision_drift.h"
 #include "tracker/core/tracking_loop.h"
 #include "tracker/io/reference_table.h"
 #include "tracker/io/image_codec.h"
 
 using namespace exot;
 
+using exot_test::compare_on_clip_a;
+
 namespace {
 
 double box_px(const FrameResult& a, const FrameResult& b) { return exot_test::box_distance(a.box, b.box); }
-
-double relative_l2(const float* a, const float* ref, size_t n) {
-    double d = 0, r = 0;
-    for (size_t i = 0; i < n; ++i) {
-        d += (double(a[i]) - ref[i]) * (double(a[i]) - ref[i]);
-        r += double(ref[i]) * ref[i];
-    }
-    return std::sqrt(d / std::max(r, 1e-30));
-}
 
 }  // namespace
 
@@ -49,56 +43,17 @@ TEST_CASE("bf16 drift against fp32 on the fixture clip (replayed crops)") {
     set_num_threads(std::min(2, hardware_threads()));
     const ReferenceTable ref = exot_test::clip_a_reference_frames();
     REQUIRE(ref.rows.size() == 31);
-    TrackingLoop fp32(ExotWeights::load(exot_test::seed1_weights(), Precision::FP32));
-    TrackingLoop bf16(ExotWeights::load(exot_test::seed1_weights(), Precision::BF16));
-    const Image first = load_image(exot_test::clip_a_frame_path(0));
-    fp32.initialize(first, exot_test::clip_a_init_box());
-    bf16.initialize(first, exot_test::clip_a_init_box());
-    const ExotConfig& cfg = fp32.network().config();
-    const size_t feat_n = size_t(fp32.network().search_tokens()) * cfg.hidden_dim;
-
-    double worst_feat = 0, worst_score = 0, worst_pert = 0, worst_box = 0, worst_conf = 0, sum_box = 0;
-    int exit_same = 0;
-    for (size_t k = 0; k < ref.rows.size(); ++k) {
-        const int frame = static_cast<int>(ref.at(k, "frame"));
-        const Box state{ref.at(k, "crop_x"), ref.at(k, "crop_y"), ref.at(k, "crop_w"), ref.at(k, "crop_h")};
-        const bool update = ref.at(k, "template_updated") != 0;
-        const Image img = load_image(exot_test::clip_a_frame_path(frame));
-        const FrameResult a = fp32.track_from(img, state, update);
-        const FrameResult b = bf16.track_from(img, state, update);
-        const double feat = relative_l2(bf16.network().search_feat(), fp32.network().search_feat(), feat_n);
-        const double se = std::fabs(double(b.score) - a.score) / std::max(1.0, std::fabs(double(a.score)));
-        const double pe =
-            std::fabs(double(b.score_perturbed) - a.score_perturbed) / std::max(1.0, std::fabs(double(a.score_perturbed)));
-        INFO("frame " << frame << ": feature " << feat << ", score " << a.score << " vs " << b.score << ", perturbed "
-                      << a.score_perturbed << " vs " << b.score_perturbed);
-        CHECK(std::isfinite(b.score_perturbed));
-        CHECK(feat <= 2e-2);
-        CHECK(se <= 1e-2);
-        CHECK(pe <= 1e-2);
-        CHECK(a.exit == b.exit);
-        exit_same += a.exit == b.exit;
-        worst_feat = std::max(worst_feat, feat);
-        worst_score = std::max(worst_score, se);
-        worst_pert = std::max(worst_pert, pe);
-        worst_box = std::max(worst_box, box_px(a, b));
-        worst_conf = std::max(worst_conf, std::fabs(double(a.conf) - b.conf));
-        sum_box += box_px(a, b);
-    }
-    std::printf("bf16 vs fp32 over %zu replayed frames: feature rel. L2 <= %.3g, score <= %.3g and perturbed score "
-                "<= %.3g of max(1, |score|), exit decision identical on %d; box drift max %.1f px (mean %.1f), "
-                "conf drift max %.3f\n",
-                ref.rows.size(), worst_feat, worst_score, worst_pert, exit_same, worst_box,
-                sum_box / double(ref.rows.size()), worst_conf);
+    compare_on_clip_a(Precision::FP32, Precision::BF16, {2e-2, 1e-2});
 
     // For scale: fp32 against itself with the first frames' search crops scaled by (1 + 1e-3 u),
     // u uniform in [-1, 1] (about a quarter of bf16's rounding).
     TrackingLoop noisy(ExotWeights::load(exot_test::seed1_weights(), Precision::FP32));
     TrackingLoop clean(ExotWeights::load(exot_test::seed1_weights(), Precision::FP32));
+    const Image first = load_image(exot_test::clip_a_frame_path(0));
     std::mt19937 rng(7);
     std::uniform_real_distribution<float> u(-1.f, 1.f);
     TrackingLoop::TestHooks hooks;
-    const int S = cfg.search_size;
+    const int S = clean.network().config().search_size;
     hooks.pre_search = [&](ExotNetwork& n) {
         float* x = n.search_input();
         for (int i = 0; i < S * S * 3; ++i) x[i] *= 1.f + 1e-3f * u(rng);
