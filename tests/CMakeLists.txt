@@ -14,7 +14,7 @@ add_library(exot_test_support STATIC
   support/test_support.cpp support/kernel_checks.cpp support/cli_runner.cpp
   support/scratch_dir.cpp support/stb_write.cpp support/clip_a.cpp
   support/position_encoding_reference.cpp support/synthetic_frames.cpp support/synthetic_sequence.cpp
-  support/precision_drift.cpp)
+  support/precision_drift.cpp support/demo_drift.cpp)
 target_include_directories(exot_test_support PUBLIC ${DOCTEST_INCLUDE} ${STB_INCLUDE})
 target_link_libraries(exot_test_support PUBLIC exot_eval exot_bench exot_api exot_viz exot_io exot_core)
 target_compile_definitions(exot_test_support PUBLIC

@@ -1,77 +1,21 @@
-// bf16 against fp32 on trained weights: the demo model (models/exot-s.exot) on the held-out
-// sequences. Free-running trajectories of two precisions part ways at the first frame whose
-// crop rounds differently, so the bf16 tracker is replayed on the fp32 run's crop states and
-// template updates (track_from), and each frame's box and scores are compared.
+// bf16 against fp32 on trained weights: the demo model on the held-out sequences, replayed on
+// the fp32 run's crops (tests/support/demo_drift.h says how and why).
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
-#include <algorithm>
-#include <cmath>
-#include <string>
-#include <vector>
-
 #include "engine/cpu_features.h"
-#include "tests/support/test_support.h"
-#include "tracker/cli/tracker_options.h"
-#include "tracker/io/image_codec.h"
-#include "tracker/eval/dataset.h"
-#include "tracker/core/tracking_loop.h"
+#include "tests/support/demo_drift.h"
 
 using namespace exot;
-
-namespace {
-
-double box_drift_px(const Box& a, const Box& b) {
-    return std::max({std::abs(a.x - b.x), std::abs(a.y - b.y), std::abs(a.w - b.w), std::abs(a.h - b.h)});
-}
-
-}  // namespace
 
 TEST_CASE("bf16 drift against fp32 on the demo model, replayed on the fp32 crops") {
     if (!bf16_available()) {
         MESSAGE("skipped: this CPU has no AVX512_BF16");
         return;
     }
-    const std::string model = std::string(EXOT_SOURCE_DIR) + "/models/exot-s.exot";
-    const auto w32 = ExotWeights::load(model, Precision::FP32);
-    const auto w16 = ExotWeights::load(model, Precision::BF16);
-    std::vector<double> box, score, score_plain;
-    size_t exit_differs = 0, frames = 0;
-    for (const Sequence& seq : read_trek150(std::string(EXOT_SOURCE_DIR) + "/data/demo")) {
-        TrackingLoop a(w32), b(w16);
-        const size_t first = seq.first_present();
-        const Image f0 = load_image(seq.frames[first]);
-        a.initialize(f0, seq.ground_truth[first]);
-        b.initialize(f0, seq.ground_truth[first]);
-        for (size_t i = first + 1; i < seq.size(); ++i) {
-            const Image f = load_image(seq.frames[i]);
-            const FrameResult ra = a.track(f);
-            const FrameResult rb = b.track_from(f, ra.crop_state, ra.template_updated);
-            // held frames report a state, not a prediction: compare the raw predictions there
-            box.push_back(ra.held || rb.held ? 0.0 : box_drift_px(ra.box, rb.box));
-            score.push_back(std::abs(ra.score_perturbed - rb.score_perturbed) / std::max(1.0f, std::abs(ra.score_perturbed)));
-            score_plain.push_back(std::abs(ra.score - rb.score) / std::max(1.0f, std::abs(ra.score)));
-            exit_differs += ra.exit != rb.exit;
-            ++frames;
-        }
-    }
-    std::vector<double> sorted = box;
-    std::sort(sorted.begin(), sorted.end());
-    const double median = sorted[sorted.size() / 2], p95 = sorted[sorted.size() * 95 / 100], worst = sorted.back();
-    auto quantile = [](std::vector<double> v, double q) {
-        std::sort(v.begin(), v.end());
-        return v[static_cast<size_t>(q * double(v.size() - 1))];
-    };
-    const double score_med = quantile(score, 0.5), score_p95 = quantile(score, 0.95), worst_score = quantile(score, 1.0);
-    const double plain_med = quantile(score_plain, 0.5), plain_worst = quantile(score_plain, 1.0);
-    size_t over_1px = 0;
-    for (double d : box) over_1px += d > 1.0;
-    MESSAGE("bf16 vs fp32 over " << frames << " frames: box drift median " << median << " px, p95 " << p95
-                                 << " px, worst " << worst << " px, " << over_1px << " frames over 1 px; score drift (relative to max(1, |score|)): S(x) median " << plain_med
-                                 << " worst " << plain_worst << ", S(x_hat) median " << score_med << " p95 " << score_p95
-                                 << " worst " << worst_score << "; exit decision differs on " << exit_differs << " frames");
-    CHECK(median <= 1.0);
-    CHECK(p95 <= 3.0);
-    CHECK(plain_med <= 2e-2);  // measured 0.8% and 1.0% when written: bounds with margin
-    CHECK(score_med <= 2e-2);
+    const exot_test::DemoDrift d = exot_test::demo_drift_against_fp32(Precision::BF16);
+    CHECK(d.box_median <= 1.0);
+    CHECK(d.box_p95 <= 3.0);
+    CHECK(d.plain_median <= 2e-2);  // measured 0.8% and 1.0% when written: bounds with margin
+    CHECK(d.perturbed_median <= 2e-2);
 }
