@@ -1,19 +1,26 @@
 #!/usr/bin/python3
 """Synthetic conveyor-belt sequences for the demo model (tools/train_demo.py) and its held-out
-test set (data/demo/).
+test sets (data/demo/, data/demo_unseen/).
 
 A hand camera looks down at a moving belt carrying plates and dishes of several classes
-(`CLASSES`), with photographs around the belt. Over a sequence the camera follows the target
-plate loosely, pans away so that it leaves the view, and comes back; the zoom drifts, the
-light changes, the camera shakes and blurs, and a hand may pass over the plate. Every frame
-is annotated with the TREK-150 convention: `x,y,w,h` of the visible part of the target in
-pixels, `-1,-1,-1,-1` while it is out of view.
+(`CLASSES`), with photographs (or generated floors) around the belt. Over a sequence the camera
+follows the target plate loosely, pans away so that it leaves the view at any side, and comes
+back; the zoom drifts, the light changes, the camera shakes and blurs, a hand may pass over the
+plate. Every rendering choice is drawn per sequence (`draw_style`): frame size (320x240 to
+1280x720), plate scale, belt texture, opacity and rails, light gradient and vignette, shadow
+direction and softness, plate rotation and food texture, keystone perspective, motion blur,
+colour and saturation, JPEG quality, shake, distractor plates (some of the target's own class),
+start near a border. Every frame is annotated with the TREK-150 convention: `x,y,w,h` of the
+visible part of the target in pixels, `-1,-1,-1,-1` while it is out of view.
 
-    /usr/bin/python3 tools/demo_scenes.py --out data/demo --count 3 --seed 9001 [--frames 150]
+    /usr/bin/python3 tools/demo_scenes.py --out data/demo_unseen --count 4 --seed 7001 --split unseen
 
 writes SEQ/img/000001.jpg ..., SEQ/groundtruth_rect.txt and SEQ/class.txt per sequence.
-Photographs come from Debian packages (mate-backgrounds, python3-skimage's data); the same
-script with a training seed draws the training sequences, from a disjoint set of photos.
+Photographs come from Debian packages (mate-backgrounds, python3-skimage's data). Splits: `train`
+(its photos, generated floors, belt styles noise/slats/stripes/woven), `test` (three photos the
+training never sees), `unseen` (four other unseen photos and belt styles checker/mesh the
+training never draws, lower belt opacity). data/demo/ was written by the generator as it was
+before the per-sequence styles (fixed 320x240 frames; git history of this file).
 """
 import argparse
 import glob
@@ -24,7 +31,6 @@ import cv2
 import numpy as np
 from PIL import Image
 
-FRAME_W, FRAME_H = 320, 240
 CLASSES = ["white_salmon", "black_tuna", "green_maki", "red_tamago", "wood_board", "dotted_ebi", "yellow_bowl",
            "stone_onigiri"]
 
@@ -33,7 +39,8 @@ PHOTO_GLOBS = ["/usr/share/backgrounds/mate/nature/*.jpg", "/usr/share/backgroun
 # skimage images that are photographs of scenes or surfaces (the others are test patterns)
 SKIMAGE_PHOTOS = {"astronaut", "coffee", "chelsea", "rocket", "hubble_deep_field", "motorcycle_left", "brick",
                   "grass", "gravel", "camera", "coins", "moon", "page", "text"}
-TEST_PHOTOS = {"Garden", "coffee", "grass"}  # reserved for the held-out set
+TEST_PHOTOS = {"Garden", "coffee", "grass"}  # reserved for the held-out set data/demo
+UNSEEN_PHOTOS = {"Dune", "Storm", "brick", "rocket"}  # reserved for the unseen-style set
 
 
 def photo_paths():
@@ -51,13 +58,13 @@ _PHOTO_CACHE = {}
 
 
 def load_photos(split):
-    """RGB photos, longest side 900 px; split 'train' or 'test' (disjoint)."""
+    """RGB photos, longest side 900 px; split 'train', 'test' or 'unseen' (disjoint)."""
     if split in _PHOTO_CACHE:
         return _PHOTO_CACHE[split]
     photos = []
     for p in photo_paths():
         stem = os.path.splitext(os.path.basename(p))[0]
-        if (stem in TEST_PHOTOS) != (split == "test"):
+        if _photo_split(stem) != split:
             continue
         try:
             im = np.asarray(Image.open(p).convert("RGB"))
@@ -200,22 +207,124 @@ def make_plate(rng, cls, diameter):
 
 
 # ---------------------------------------------------------------------------------------------
-# Belt and world.
+# Rendering styles: every choice of the renderer is drawn per sequence, from ranges that depend
+# on the split, so that a model learns the plates and not one way of drawing them.
 
-def make_belt(rng, length, height):
-    base = np.array(_jitter(rng, [(60, 62, 66), (40, 70, 60), (50, 60, 90), (90, 90, 85)][rng.integers(4)], 12),
-                    np.float32)
-    tex = base[None, None, :] + rng.normal(0, 7, (height, length, 1)).astype(np.float32)
-    slat = int(rng.integers(30, 70))
-    for x in range(0, length, slat):
-        tex[:, x:x + 2] *= 0.6
-    for _ in range(int(length / 80)):  # stains and crumbs move with the belt
-        cx, cy = rng.integers(0, length), rng.integers(0, height)
-        r = int(rng.integers(2, 9))
-        cv2.circle(tex, (int(cx), int(cy)), r, tuple(float(v) for v in base * rng.uniform(0.6, 1.4)), -1)
-    tex[:3] *= 0.5
-    tex[-3:] *= 0.5
+# frame sizes (w, h) with their weights: small frames are the common case on the robot
+FRAME_SIZES = [((320, 240), 4), ((480, 360), 2), ((640, 360), 2), ((640, 480), 2), ((800, 600), 1),
+               ((960, 540), 1), ((1280, 720), 1)]
+# Scenes are drawn at most this wide and resized to the frame size: the training crops are
+# resized to 64/128 px anyway, so a larger canvas would only cost rendering time.
+RENDER_MAX_W = 480
+BELT_STYLES = {"train": ["noise", "slats", "stripes", "woven"], "test": ["noise", "slats"],
+               "unseen": ["checker", "mesh"]}
+RAIL_STYLES = ["dark", "bright", "none", "wide"]
+
+
+def _photo_split(stem):
+    if stem in TEST_PHOTOS:
+        return "test"
+    if stem in UNSEEN_PHOTOS:
+        return "unseen"
+    return "train"
+
+
+def procedural_background(rng, h, w):
+    """A floor or table of random colours: a gradient, tiles or planks, blobs, noise."""
+    c0 = np.array([rng.uniform(20, 235) for _ in range(3)], np.float32)
+    c1 = np.array([rng.uniform(20, 235) for _ in range(3)], np.float32)
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    a = rng.uniform(0, 2 * math.pi)
+    g = (np.cos(a) * xx / w + np.sin(a) * yy / h)
+    g = (g - g.min()) / max(1e-6, g.max() - g.min())
+    img = c0 * (1 - g[..., None]) + c1 * g[..., None]
+    kind = rng.integers(3)
+    if kind == 0:  # tiles
+        s = int(rng.integers(30, 120))
+        img[(np.mod(xx, s) < 3) | (np.mod(yy, s) < 3)] *= 0.6
+    elif kind == 1:  # planks
+        s = int(rng.integers(25, 80))
+        img *= (0.85 + 0.15 * np.sin(yy[..., None] / s * 2 * math.pi + rng.uniform(0, 6) +
+                                     0.3 * np.sin(xx[..., None] * 0.01)))
+    for _ in range(int(rng.integers(5, 40))):
+        cv2.circle(img, (int(rng.integers(0, w)), int(rng.integers(0, h))), int(rng.integers(5, 60)),
+                   tuple(float(v) for v in rng.uniform(0, 255, 3)), -1)
+    img = cv2.GaussianBlur(img, (0, 0), rng.uniform(0.5, 3))
+    return np.clip(img + rng.normal(0, rng.uniform(2, 12), (h, w, 1)), 0, 255).astype(np.uint8)
+
+
+def draw_style(rng, split):
+    """Every rendering choice of one sequence."""
+    unseen = split == "unseen"
+    sizes, weights = zip(*FRAME_SIZES)
+    w = np.array(weights, np.float64)
+    size = sizes[rng.choice(len(sizes), p=w / w.sum())]
+    return {
+        "size": size,
+        "scale": rng.uniform(0.7, 1.45),  # plate size relative to the frame (1 = 70-110 px at 240 rows)
+        "belt_style": BELT_STYLES[split][rng.integers(len(BELT_STYLES[split]))],
+        "belt_opacity": rng.uniform(0.6, 1.0) if not unseen else rng.uniform(0.5, 0.8),
+        "rails": RAIL_STYLES[rng.integers(len(RAIL_STYLES))],
+        "procedural_bg": split == "train" and rng.uniform() < 0.35,
+        "light_grad": rng.uniform(0, 0.4), "light_dir": rng.uniform(0, 2 * math.pi),
+        "vignette": rng.uniform(0, 0.3), "gain_amp": rng.uniform(0.05, 0.25),
+        "tint": rng.uniform(0.8, 1.2, 3), "saturation": rng.uniform(0.6, 1.3),
+        "shadow": (rng.uniform(-10, 10), rng.uniform(-10, 10), rng.uniform(0.1, 0.7), int(rng.integers(1, 8)) * 2 + 1),
+        "plate_rot": rng.uniform(-35, 35), "food_noise": rng.uniform(0, 14),
+        "keystone": (rng.uniform(-0.15, 0.15), rng.uniform(-0.12, 0.12)),
+        "blur": rng.uniform(0.2, 1.2), "jpeg": int(rng.integers(35, 96)),
+        "shake": rng.uniform(0.3, 4.0), "noise": rng.uniform(1.0, 6.0),
+        "n_others": int(rng.choice([0, 1, 1, 2, 2, 3])), "same_class_other": rng.uniform() < 0.35,
+        "start_near_border": rng.uniform() < 0.4,
+    }
+
+
+def make_belt(rng, length, height, style):
+    col = np.array(_jitter(rng, [(60, 62, 66), (40, 70, 60), (50, 60, 90), (90, 90, 85), (120, 60, 50),
+                                 (30, 30, 32), (150, 150, 140)][rng.integers(7)], 25), np.float32)
+    tex = col[None, None, :] + rng.normal(0, rng.uniform(2, 10), (height, length, 1)).astype(np.float32)
+    kind = style["belt_style"]
+    yy, xx = np.mgrid[0:height, 0:length]
+    if kind == "slats":
+        slat = int(rng.integers(25, 80))
+        tex[:, np.mod(np.arange(length), slat) < int(rng.integers(1, 4))] *= rng.uniform(0.5, 0.8)
+    elif kind == "stripes":
+        s = int(rng.integers(8, 40))
+        tex[np.mod(yy, s) < s // 3] *= rng.uniform(0.7, 1.25)
+    elif kind == "woven":
+        p = rng.uniform(4, 12)
+        tex *= (1 + 0.12 * np.sin(xx / p)[..., None] * np.sin(yy / p)[..., None])
+    elif kind == "checker":
+        s = int(rng.integers(15, 45))
+        tex[((xx // s) + (yy // s)) % 2 == 0] *= rng.uniform(0.6, 0.8)
+    elif kind == "mesh":
+        s = int(rng.integers(8, 20))
+        tex[(np.mod(xx, s) < s // 2) & (np.mod(yy, s) < s // 2)] *= rng.uniform(0.4, 0.7)
+    for _ in range(int(length / rng.uniform(40, 160))):  # stains and crumbs move with the belt
+        cv2.circle(tex, (int(rng.integers(0, length)), int(rng.integers(0, height))), int(rng.integers(2, 9)),
+                   tuple(float(v) for v in col * rng.uniform(0.6, 1.4)), -1)
+    rails = style["rails"]
+    if rails != "none":
+        rw = 3 if rails != "wide" else int(rng.integers(8, 18))
+        f = 0.5 if rails != "bright" else 1.7
+        tex[:rw] *= f
+        tex[-rw:] *= f
     return np.clip(tex, 0, 255).astype(np.uint8)
+
+
+def restyle_plate(rng, sprite, style):
+    """Rotates a plate sprite and roughens its food texture; returns it with its opaque box."""
+    h, w = sprite.shape[:2]
+    ang = style["plate_rot"] + rng.uniform(-10, 10)
+    d = int(math.ceil(math.hypot(h, w))) + 4
+    M = cv2.getRotationMatrix2D((w / 2, h / 2), ang, 1.0)
+    M[:, 2] += ((d - w) / 2, (d - h) / 2)
+    out = cv2.warpAffine(sprite, M, (d, d), flags=cv2.INTER_LINEAR, borderValue=(0, 0, 0, 0))
+    rgb = out[..., :3].astype(np.float32) * rng.uniform(0.85, 1.15, 3)
+    rgb += rng.normal(0, style["food_noise"], rgb.shape[:2] + (1,))
+    out[..., :3] = np.clip(rgb, 0, 255).astype(np.uint8)
+    ys, xs = np.nonzero(out[..., 3] > 127)
+    return out, (xs.min(), ys.min(), xs.max() + 1, ys.max() + 1)
 
 
 def make_hand(rng, size):
@@ -234,6 +343,7 @@ def make_hand(rng, size):
 def paste(dst, sprite, x, y):
     """Alpha-blend sprite (RGBA) into dst (float32 RGB) with its top-left at integer (x, y)."""
     h, w = sprite.shape[:2]
+    x, y = int(x), int(y)
     x0, y0 = max(x, 0), max(y, 0)
     x1, y1 = min(x + w, dst.shape[1]), min(y + h, dst.shape[0])
     if x1 <= x0 or y1 <= y0:
@@ -243,114 +353,145 @@ def paste(dst, sprite, x, y):
     dst[y0:y1, x0:x1] = dst[y0:y1, x0:x1] * (1 - a) + s[..., :3].astype(np.float32) * a
 
 
-def shadow_of(sprite):
-    a = cv2.GaussianBlur(sprite[..., 3], (9, 9), 4)
+def shadow_of(sprite, strength=0.45, blur=9):
+    a = cv2.GaussianBlur(sprite[..., 3], (blur, blur), blur / 2.2)
     sh = np.zeros_like(sprite)
-    sh[..., 3] = (a.astype(np.float32) * 0.45).astype(np.uint8)
+    sh[..., 3] = (a.astype(np.float32) * strength).astype(np.uint8)
     return sh
 
 
 class Sequence:
-    """One generated sequence; frame(t) renders frame t, boxes[t] is its annotation."""
+    """One generated sequence; frame(t) renders frame t, boxes[t] is its annotation (frame pixels)."""
 
-    def __init__(self, seed, n_frames=150, split="train", exits=None):
+    def __init__(self, seed, n_frames=150, split="train", exits=None, size=None, render_max_w=RENDER_MAX_W):
         rng = np.random.default_rng(seed)
         self.rng_seed = seed
         self.n = n_frames
-        photos = load_photos(split)
+        st = draw_style(rng, split)
+        if size is not None:
+            st["size"] = tuple(size)
+        self.style = st
+        self.W, self.H = st["size"]
+        # render scale: frames are drawn at (rw, rh) and resized to (W, H) when written
+        self.r = min(1.0, render_max_w / self.W)
+        self.rw, self.rh = int(round(self.W * self.r)), int(round(self.H * self.r))
+        # world -> frame scale: plates are 70-110 world px, ~ a third of 240 rows at scale 1
+        self.k = self.H / 240.0 * st["scale"]
+        W, H = self.W, self.H
         self.world_h = 520
         self.world_w = 2600
-        photo = photos[rng.integers(len(photos))]
-        scale = max(self.world_h / photo.shape[0], 1.0) * rng.uniform(1.0, 1.6)
-        ph = cv2.resize(photo, (int(photo.shape[1] * scale) + 1, int(photo.shape[0] * scale) + 1))
-        reps = int(math.ceil(self.world_w / ph.shape[1])) + 1
-        tiled = np.concatenate([ph if k % 2 == 0 else ph[:, ::-1] for k in range(reps)], axis=1)
+        if st["procedural_bg"]:
+            tiled = procedural_background(rng, self.world_h, self.world_w)
+        else:
+            photos = load_photos(split)
+            photo = photos[rng.integers(len(photos))]
+            scale = max(self.world_h / photo.shape[0], 1.0) * rng.uniform(1.0, 1.6)
+            ph = cv2.resize(photo, (int(photo.shape[1] * scale) + 1, int(photo.shape[0] * scale) + 1))
+            reps = int(math.ceil(self.world_w / ph.shape[1])) + 1
+            tiled = np.concatenate([ph if k % 2 == 0 else ph[:, ::-1] for k in range(reps)], axis=1)
         oy = rng.integers(0, tiled.shape[0] - self.world_h + 1)
         self.world = tiled[oy:oy + self.world_h, :self.world_w].astype(np.float32)
         self.belt_h = int(rng.integers(230, 300))
         self.belt_y = (self.world_h - self.belt_h) // 2 + int(rng.integers(-20, 21))
-        self.belt = make_belt(rng, 1200, self.belt_h)
+        self.belt = make_belt(rng, 1200, self.belt_h, st)
         self.speed = rng.uniform(0.6, 2.5) * rng.choice([-1, 1])  # belt px per frame
 
         self.cls = int(rng.integers(len(CLASSES)))
         diam = rng.uniform(70, 110)
-        self.sprite, self.sprite_box = make_plate(rng, self.cls, diam)
-        self.shadow = shadow_of(self.sprite)
+        dx_s, dy_s, s_str, s_blur = st["shadow"]
+        self.shadow_off = (int(dx_s), int(dy_s))
+        self.sprite, self.sprite_box = restyle_plate(rng, make_plate(rng, self.cls, diam)[0], st)
+        self.shadow = shadow_of(self.sprite, s_str, s_blur)
         sh, sw = self.sprite.shape[:2]
         self.plate_y = self.belt_y + self.belt_h / 2 - sh / 2 + rng.uniform(-0.2, 0.2) * (self.belt_h - sh)
-        # the target starts near the world's middle and is carried by the belt
         self.plate_x0 = int(self.world_w // 2 - sw // 2)
-        # other plates on the belt, at least 1.6 plate widths away, of other classes
+        # other plates on the belt, at least 1.6 plate widths away; some of the target's class
         self.others = []
-        for side in (-1, 1):
-            if rng.uniform() < 0.6:
-                c = int((self.cls + rng.integers(1, len(CLASSES))) % len(CLASSES))
-                spr, _ = make_plate(rng, c, rng.uniform(70, 110))
-                dx = side * rng.uniform(1.6, 2.6) * diam
-                dy = rng.uniform(-0.25, 0.25) * self.belt_h
-                self.others.append((spr, shadow_of(spr), dx, dy))
+        sides = [-1, 1, -1, 1]
+        for j in range(st["n_others"]):
+            same = st["same_class_other"] and j == 0
+            c = self.cls if same else int((self.cls + rng.integers(1, len(CLASSES))) % len(CLASSES))
+            spr, _ = restyle_plate(rng, make_plate(rng, c, rng.uniform(70, 110))[0], st)
+            dx = sides[j] * (rng.uniform(1.6, 2.6) + 2.2 * (j // 2)) * diam
+            dy = rng.uniform(-0.25, 0.25) * self.belt_h
+            self.others.append((spr, shadow_of(spr, s_str, s_blur), dx, dy))
+        # a plate of another class for the "different plate where the target was" negatives
+        c = int((self.cls + rng.integers(1, len(CLASSES))) % len(CLASSES))
+        self.substitute, _ = restyle_plate(rng, make_plate(rng, c, diam)[0], st)
 
-        # Where the target is in the frame over time: wandering near the middle, with exits.
+        # Where the target is in the frame over time: wandering, with exits at any side
         n = n_frames
-        u = FRAME_W / 2 + smooth_noise(rng, n, 25, FRAME_W * 0.15)
-        v = FRAME_H / 2 + smooth_noise(rng, n, 30, FRAME_H * 0.12)
-        self.zoom = np.clip(1.0 + smooth_noise(rng, n, 40, 0.12), 0.75, 1.35)
+        u = W / 2 + smooth_noise(rng, n, 25, W * 0.15)
+        v = H / 2 + smooth_noise(rng, n, 30, H * 0.12)
+        if st["start_near_border"]:
+            # starts near a border and drifts to the middle over ~20 frames
+            side = rng.integers(4)
+            du = [-0.36 * W, 0.36 * W, 0, 0][side] + rng.uniform(-0.05, 0.05) * W
+            dv = [0, 0, -0.33 * H, 0.33 * H][side] + rng.uniform(-0.05, 0.05) * H
+            decay = np.exp(-np.arange(n) / rng.uniform(10, 30))
+            u = u + du * decay
+            v = v + dv * decay
+        self.zoom = np.clip(1.0 + smooth_noise(rng, n, 40, 0.12), 0.75, 1.35) * self.k
         n_exits = exits if exits is not None else int(rng.choice([0, 1, 1, 2]))
         self.exit_spans = []
-        for k in range(n_exits):
-            start = int(n * (0.2 + 0.5 * k / max(n_exits, 1)) + rng.integers(0, n // 8))
+        for j in range(n_exits):
+            start = int(n * (0.2 + 0.5 * j / max(n_exits, 1)) + rng.integers(0, n // 8))
             out_len = int(rng.integers(12, 35))
-            ramp = int(rng.integers(6, 14))
+            ramp = int(rng.integers(4, 14))
             if start + 2 * ramp + out_len >= n - 5:
                 continue
-            horizontal = rng.uniform() < 0.7
-            side = rng.choice([-1, 1])
-            far = (FRAME_W if horizontal else FRAME_H) / 2 + diam * 1.4
-            delta = np.zeros(n)
+            a = rng.uniform(0, 2 * math.pi)  # any side, corners included
+            ca, sa = math.cos(a), math.sin(a)
+            far_u = (W / 2 + diam * self.k * 1.4) / max(abs(ca), 1e-3)
+            far_v = (H / 2 + diam * self.k * 1.4) / max(abs(sa), 1e-3)
+            far = min(far_u, far_v) * 1.1
             t = np.arange(n)
             up = np.clip((t - start) / ramp, 0, 1)
             down = np.clip((t - (start + ramp + out_len)) / ramp, 0, 1)
             prof = up * up * (3 - 2 * up) - down * down * (3 - 2 * down)
-            delta += prof * far * side
-            if horizontal:
-                u = u + delta
-            else:
-                v = v + delta
+            u = u + prof * far * ca
+            v = v + prof * far * sa
             self.exit_spans.append((start, start + 2 * ramp + out_len))
         self.u, self.v = u, v
-        self.shake = np.stack([smooth_noise(rng, n, 2, 1.5), smooth_noise(rng, n, 2, 1.5)], 1)
-        self.gain = np.clip(1.0 + smooth_noise(rng, n, 35, 0.18), 0.55, 1.45)
-        self.tint = rng.uniform(0.9, 1.1, 3)
-        self.noise_sigma = rng.uniform(1.5, 5.0)
-        # occlusions by a hand: (start, length, direction)
-        self.hand = make_hand(rng, rng.uniform(50, 80))
+        self.shake = np.stack([smooth_noise(rng, n, 2, st["shake"]), smooth_noise(rng, n, 2, st["shake"])], 1)
+        self.gain = np.clip(1.0 + smooth_noise(rng, n, 35, st["gain_amp"]), 0.5, 1.5)
+        kx, ky = st["keystone"]
+        src = np.float32([[0, 0], [W, 0], [W, H], [0, H]])
+        dst = np.float32([[kx * W, ky * H], [W - kx * W, -ky * H], [W + kx * W, H + ky * H], [-kx * W, H - ky * H]])
+        dst = dst * 0.5 + src * 0.5  # half of the corner offsets: a mild keystone
+        self.P = cv2.getPerspectiveTransform(src, dst).astype(np.float64)
+        self.hand = make_hand(rng, rng.uniform(50, 80) * self.k)
         self.occlusions = []
         if rng.uniform() < 0.6:
-            st = int(rng.integers(10, max(11, n - 40)))
-            self.occlusions.append((st, int(rng.integers(15, 35)), rng.choice([-1, 1]), rng.uniform(-0.3, 0.3)))
+            stt = int(rng.integers(10, max(11, n - 40)))
+            self.occlusions.append((stt, int(rng.integers(15, 35)), rng.choice([-1, 1]), rng.uniform(-0.3, 0.3)))
         self.seed_noise = int(rng.integers(1 << 30))
         self.boxes = [self._box(t) for t in range(n)]
 
-    def _camera(self, t):
-        """world -> frame affine: frame = z * (world - origin)."""
+    def _world_to_frame(self, t):
+        """3x3 world -> output frame map: keystone P after frame = z * (world - origin)."""
         z = float(self.zoom[t])
         sh, sw = self.sprite.shape[:2]
         px = self.plate_x0 + round(self.speed * t)
         cx_w, cy_w = px + sw / 2, self.plate_y + sh / 2
         ox = cx_w - self.u[t] / z + self.shake[t, 0]
         oy = cy_w - self.v[t] / z + self.shake[t, 1]
-        return z, ox, oy, px
+        A = np.array([[z, 0, -z * ox], [0, z, -z * oy], [0, 0, 1]], np.float64)
+        return self.P @ A, px
 
     def _box(self, t):
-        z, ox, oy, px = self._camera(t)
+        T, px = self._world_to_frame(t)
         bx0, by0, bx1, by1 = self.sprite_box
-        x0 = z * (px + bx0 - ox)
-        y0 = z * (round(self.plate_y) + by0 - oy)
-        x1 = z * (px + bx1 - ox)
-        y1 = z * (round(self.plate_y) + by1 - oy)
+        py = round(self.plate_y)
+        c = np.array([[px + bx0, py + by0, 1], [px + bx1, py + by0, 1], [px + bx1, py + by1, 1],
+                      [px + bx0, py + by1, 1]], np.float64) @ T.T
+        c = c[:, :2] / c[:, 2:]
+        x0, y0 = c[:, 0].min(), c[:, 1].min()
+        x1, y1 = c[:, 0].max(), c[:, 1].max()
+        self._full_area = (x1 - x0) * (y1 - y0)
         cx0, cy0 = max(x0, 0.0), max(y0, 0.0)
-        cx1, cy1 = min(x1, float(FRAME_W)), min(y1, float(FRAME_H))
-        if cx1 - cx0 < 3 or cy1 - cy0 < 3:
+        cx1, cy1 = min(x1, float(self.W)), min(y1, float(self.H))
+        if cx1 - cx0 < 3 * self.W / 320 or cy1 - cy0 < 3 * self.H / 240:
             return None
         return (cx0, cy0, cx1 - cx0, cy1 - cy0)
 
@@ -358,68 +499,110 @@ class Sequence:
         b = self.boxes[t]
         if b is None:
             return 0.0
-        z = float(self.zoom[t])
-        bx0, by0, bx1, by1 = self.sprite_box
-        return b[2] * b[3] / (z * z * (bx1 - bx0) * (by1 - by0))
+        self._box(t)
+        return b[2] * b[3] / max(self._full_area, 1e-6)
 
-    def frame(self, t, with_target=True):
-        z, ox, oy, px = self._camera(t)
-        # the world region the frame sees, plus a margin for the warp
-        vw, vh = FRAME_W / z + 4, FRAME_H / z + 4
-        x0, y0 = int(math.floor(ox)) - 2, int(math.floor(oy)) - 2
-        x1, y1 = int(math.ceil(ox + vw)) + 2, int(math.ceil(oy + vh)) + 2
+    def render(self, t, with_target=True, substitute=False, cover=False):
+        """Frame t at the render size (rw, rh), RGB uint8. substitute: another plate where the
+        target is; cover: an occluder hiding the whole target."""
+        T, px = self._world_to_frame(t)
+        S = np.diag([self.r, self.r, 1.0])
+        T = S @ T
+        # the world region the frame sees: the frame corners mapped back, plus a margin
+        inv = np.linalg.inv(T)
+        c = np.array([[0, 0, 1], [self.rw, 0, 1], [self.rw, self.rh, 1], [0, self.rh, 1]], np.float64) @ inv.T
+        c = c[:, :2] / c[:, 2:]
+        x0, y0 = int(math.floor(c[:, 0].min())) - 4, int(math.floor(c[:, 1].min())) - 4
+        x1, y1 = int(math.ceil(c[:, 0].max())) + 4, int(math.ceil(c[:, 1].max())) + 4
         region = np.zeros((y1 - y0, x1 - x0, 3), np.float32)
-        # photo
         sx0, sy0 = max(x0, 0), max(y0, 0)
         sx1, sy1 = min(x1, self.world_w), min(y1, self.world_h)
         if sx1 > sx0 and sy1 > sy0:
             region[sy0 - y0:sy1 - y0, sx0 - x0:sx1 - x0] = self.world[sy0:sy1, sx0:sx1]
-        # belt band: texture columns shifted with the belt
         by0, by1 = max(self.belt_y, y0), min(self.belt_y + self.belt_h, y1)
         if by1 > by0:
             cols = (np.arange(x0, x1) - round(self.speed * t)) % self.belt.shape[1]
-            region[by0 - y0:by1 - y0] = self.belt[by0 - self.belt_y:by1 - self.belt_y][:, cols]
+            a = self.style["belt_opacity"]
+            band = region[by0 - y0:by1 - y0]
+            region[by0 - y0:by1 - y0] = a * self.belt[by0 - self.belt_y:by1 - self.belt_y][:, cols] + (1 - a) * band
         py = int(round(self.plate_y))
+        sdx, sdy = self.shadow_off
         for spr, shd, dx, dy in self.others:
             ox_i, oy_i = int(px + dx) - x0, int(py + dy) - y0
-            paste(region, shd, ox_i + 4, oy_i + 5)
+            paste(region, shd, ox_i + sdx, oy_i + sdy)
             paste(region, spr, ox_i, oy_i)
-        if with_target:
-            paste(region, self.shadow, px - x0 + 4, py - y0 + 5)
-            paste(region, self.sprite, px - x0, py - y0)
-        M = np.array([[z, 0, -z * (ox - x0)], [0, z, -z * (oy - y0)]], np.float32)
-        img = cv2.warpAffine(region, M, (FRAME_W, FRAME_H), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
-        # a hand passing over the plate
-        for st, ln, d, off in self.occlusions:
-            if st <= t < st + ln and self.boxes[t] is not None:
-                b = self.boxes[t]
-                f = (t - st) / ln
-                hx = b[0] + b[2] / 2 + d * (f - 0.5) * 2.2 * b[2] - self.hand.shape[1] / 2
-                hy = b[1] + b[3] * (0.5 + off) - self.hand.shape[0] * 0.25
-                paste(img, self.hand, int(hx), int(hy))
-        # camera motion blur, light, noise
-        speed = 0.0
+        if with_target or substitute:
+            spr = self.sprite if not substitute else self.substitute
+            paste(region, shadow_of(spr, self.style["shadow"][2], self.style["shadow"][3]) if substitute else self.shadow,
+                  px - x0 + sdx, py - y0 + sdy)
+            paste(region, spr, px - x0, py - y0)
+        Tr = T @ np.array([[1, 0, x0], [0, 1, y0], [0, 0, 1]], np.float64)
+        img = cv2.warpPerspective(region, Tr, (self.rw, self.rh), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
+        b = self.boxes[t]
+        if b is not None:
+            bx, by, bw, bh = [q * self.r for q in b]
+            for st, ln, d, off in self.occlusions:
+                if st <= t < st + ln:
+                    f = (t - st) / ln
+                    hx = bx + bw / 2 + d * (f - 0.5) * 2.2 * bw - self.hand.shape[1] * self.r / 2
+                    hy = by + bh * (0.5 + off) - self.hand.shape[0] * self.r * 0.25
+                    hand = cv2.resize(self.hand, None, fx=self.r, fy=self.r) if self.r < 1 else self.hand
+                    paste(img, hand, hx, hy)
+            if cover:
+                # a box, cloth or arm over the whole plate: a flat patch with a soft edge
+                m = 0.15
+                occ = np.zeros((int(bh * (1 + 2 * m)) + 2, int(bw * (1 + 2 * m)) + 2, 4), np.uint8)
+                occ[..., :3] = np.array(_jitter(np.random.default_rng(self.seed_noise + t), (150, 130, 120), 90))
+                occ[..., 3] = 255
+                paste(img, occ, bx - bw * m, by - bh * m)
+        # camera motion blur along the motion, light, colour, noise
+        speed, ang = 0.0, 0.0
         if t > 0:
-            speed = math.hypot(self.u[t] - self.u[t - 1], self.v[t] - self.v[t - 1])
-        k = int(min(9, speed * 0.6))
+            du, dv = self.u[t] - self.u[t - 1], self.v[t] - self.v[t - 1]
+            speed, ang = math.hypot(du, dv) * self.r, math.degrees(math.atan2(dv, du))
+        k = int(min(11, speed * 0.6 * self.style["blur"]))
         if k >= 2:
             ker = np.zeros((k, k), np.float32)
             ker[k // 2, :] = 1.0 / k
+            R = cv2.getRotationMatrix2D(((k - 1) / 2, (k - 1) / 2), -ang, 1.0)
+            ker = cv2.warpAffine(ker, R, (k, k))
+            ker /= max(ker.sum(), 1e-6)
             img = cv2.filter2D(img, -1, ker)
-        yy = np.linspace(-1, 1, FRAME_H, dtype=np.float32)[:, None, None]
-        img = img * (float(self.gain[t]) * (1 - 0.12 * yy * yy)) * self.tint[None, None, :].astype(np.float32)
+        st = self.style
+        yy = np.linspace(-1, 1, self.rh, dtype=np.float32)[:, None, None]
+        xx = np.linspace(-1, 1, self.rw, dtype=np.float32)[None, :, None]
+        light = float(self.gain[t]) * (1 - st["vignette"] * (yy * yy + xx * xx) / 2) * \
+            (1 + st["light_grad"] * (math.cos(st["light_dir"]) * xx + math.sin(st["light_dir"]) * yy) / 2)
+        img = img * light * st["tint"][None, None, :].astype(np.float32)
+        grey = img.mean(2, keepdims=True)
+        img = grey + (img - grey) * st["saturation"]
         rng = np.random.default_rng(self.seed_noise + t)
-        img += rng.normal(0, self.noise_sigma, (FRAME_H // 2, FRAME_W // 2, 1)).astype(np.float32).repeat(2, 0).repeat(2, 1)
+        img += rng.normal(0, st["noise"], ((self.rh + 1) // 2, (self.rw + 1) // 2, 1)).astype(np.float32) \
+            .repeat(2, 0).repeat(2, 1)[:self.rh, :self.rw]
         return np.clip(img, 0, 255).astype(np.uint8)
 
+    def frame(self, t, with_target=True):
+        """Frame t at the frame size (W, H), RGB uint8."""
+        im = self.render(t, with_target)
+        if (self.rw, self.rh) != (self.W, self.H):
+            im = cv2.resize(im, (self.W, self.H), interpolation=cv2.INTER_LINEAR)
+        return im
 
-def write_sequence(seq, folder, quality=85):
+
+def jpeg_roundtrip(im, quality):
+    """The compression artefacts of a camera stream: RGB uint8 through JPEG at `quality`."""
+    ok, buf = cv2.imencode(".jpg", cv2.cvtColor(im, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+    return cv2.cvtColor(cv2.imdecode(buf, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+
+
+def write_sequence(seq, folder, quality=None):
     os.makedirs(os.path.join(folder, "img"), exist_ok=True)
+    q = seq.style["jpeg"] if quality is None else quality
     with open(os.path.join(folder, "groundtruth_rect.txt"), "w") as gt:
         for t in range(seq.n):
             im = seq.frame(t)
             cv2.imwrite(os.path.join(folder, "img", "%06d.jpg" % (t + 1)), cv2.cvtColor(im, cv2.COLOR_RGB2BGR),
-                        [cv2.IMWRITE_JPEG_QUALITY, quality])
+                        [cv2.IMWRITE_JPEG_QUALITY, int(q)])
             b = seq.boxes[t]
             gt.write("-1,-1,-1,-1\n" if b is None else "%.1f,%.1f,%.1f,%.1f\n" % b)
     with open(os.path.join(folder, "class.txt"), "w") as f:
@@ -432,15 +615,18 @@ def main():
     ap.add_argument("--count", type=int, default=3)
     ap.add_argument("--seed", type=int, default=9001)
     ap.add_argument("--frames", type=int, default=150)
-    ap.add_argument("--split", choices=["train", "test"], default="test")
+    ap.add_argument("--split", choices=["train", "test", "unseen"], default="test")
+    ap.add_argument("--sizes", default="", help="frame sizes WxH,WxH,... cycled over the sequences "
+                    "(default: drawn per sequence)")
     a = ap.parse_args()
+    sizes = [tuple(int(v) for v in s.split("x")) for s in a.sizes.split(",") if s]
     for i in range(a.count):
         # every held-out sequence has at least one exit, so the exit metrics have both classes
-        seq = Sequence(a.seed + i, a.frames, a.split, exits=1 + i % 2)
+        seq = Sequence(a.seed + i, a.frames, a.split, exits=1 + i % 2, size=sizes[i % len(sizes)] if sizes else None)
         name = "belt-%02d-%s" % (i + 1, CLASSES[seq.cls])
         write_sequence(seq, os.path.join(a.out, name))
         absent = sum(b is None for b in seq.boxes)
-        print("%s: %d frames, %d out of view" % (name, seq.n, absent))
+        print("%s: %dx%d, %d frames, %d out of view" % (name, seq.W, seq.H, seq.n, absent))
 
 
 if __name__ == "__main__":

@@ -54,9 +54,9 @@ EXOT_S = {
 }
 CENTER_JITTER, SCALE_JITTER = 2.5, 0.25  # search crop jitter (STARK's, scaled to factor 4)
 SEQ_FRAMES = 60
-# The exit decision's moving average: short, because a plate leaves the hand camera's view for
+# The exit decision's moving average is short, because a plate leaves the hand camera's view for
 # 15-35 frames in these scenes (upstream's 20 would flag an exit only as it ends).
-EXIT_WINDOW = 8
+EXIT_WINDOWS = (4, 6, 8, 12)  # the exit decision's moving averages tried on the validation split
 
 
 def log(msg, logf=None):
@@ -112,15 +112,35 @@ def box_in_crop(box, origin, out):
 # ---------------------------------------------------------------------------------------------
 # Data: sequences rendered once.
 
+# Training frames are drawn at most this wide (tools/demo_scenes.py RENDER_MAX_W is for the
+# written sets): the crops are 64/128 px, and 18000 frames must fit in memory.
+TRAIN_RENDER_W = 400
+
+
 def render_sequence(seed):
-    seq = demo_scenes.Sequence(seed, SEQ_FRAMES, "train")
-    frames = np.stack([seq.frame(t) for t in range(seq.n)])
+    """Frames (JPEG-compressed as the sequence's camera would), boxes in the rendered frames and
+    frames without the target: empty belt, another plate in its place, the plate covered."""
+    seq = demo_scenes.Sequence(seed, SEQ_FRAMES, "train", render_max_w=TRAIN_RENDER_W)
+    q = seq.style["jpeg"]
+    frames = np.stack([demo_scenes.jpeg_roundtrip(seq.render(t), q) for t in range(seq.n)])
+    r = seq.r
+    boxes = [None if b is None else tuple(v * r for v in b) for b in seq.boxes]
     rng = np.random.default_rng(seed + 77)
-    visible = [t for t in range(seq.n) if seq.boxes[t] is not None]
-    empty_t = rng.choice(visible, size=min(6, len(visible)), replace=False) if visible else []
-    empties = [(seq.frame(int(t), with_target=False), seq.boxes[int(t)]) for t in empty_t]
+    visible = [t for t in range(seq.n) if boxes[t] is not None]
+    negs = []
+    for kind, count in (("empty", 4), ("substitute", 3), ("cover", 2)):
+        for t in (rng.choice(visible, size=min(count, len(visible)), replace=False) if visible else []):
+            im = seq.render(int(t), with_target=False, substitute=kind == "substitute", cover=kind == "cover")
+            negs.append((demo_scenes.jpeg_roundtrip(im, q), boxes[int(t)]))
+    # out of view: where the tracker holds its search (the last box seen before the exit)
+    held, last = [], None
+    for t in range(seq.n):
+        if boxes[t] is not None:
+            last = boxes[t]
+        elif last is not None:
+            held.append((t, last))
     vis = np.array([seq.visible_fraction(t) for t in range(seq.n)])
-    return {"frames": frames, "boxes": seq.boxes, "vis": vis, "cls": seq.cls, "empties": empties}
+    return {"frames": frames, "boxes": boxes, "vis": vis, "cls": seq.cls, "negatives": negs, "held": held}
 
 
 class Pool:
@@ -146,14 +166,20 @@ class Pool:
                 im = s["frames"][t]
             else:
                 kind = rng.uniform()
-                if kind < 0.6 and s["empties"]:
-                    im, box = s["empties"][rng.integers(len(s["empties"]))]
+                if kind < 0.6 and s["negatives"]:
+                    # empty belt, another plate where the target was, the target covered
+                    im, box = s["negatives"][rng.integers(len(s["negatives"]))]
+                elif kind < 0.8 and s["held"]:
+                    # out of view: the search region where the tracker holds it
+                    t, box = s["held"][rng.integers(len(s["held"]))]
+                    im = s["frames"][t]
                 else:
                     # the target elsewhere: a window well away from it (or it is out of view)
                     t = int(rng.integers(len(s["boxes"])))
                     im = s["frames"][t]
                     b = s["boxes"][t]
-                    w = h = rng.uniform(25, 60)
+                    side = math.sqrt(s["boxes"][t0][2] * s["boxes"][t0][3])
+                    w = h = side * rng.uniform(0.6, 1.4)
                     for _ in range(20):
                         x = rng.uniform(-w / 2, im.shape[1] - w / 2)
                         y = rng.uniform(-h / 2, im.shape[0] - h / 2)
@@ -236,26 +262,43 @@ def export(a, ckpt, logf):
     t = time.time()
     val = os.path.join(a.out, "validation")
     for i in range(a.val_sequences):
-        # validation scenes: training photos, seeds the training never drew
-        seq = demo_scenes.Sequence(a.seed * 100000 + 90000 + i, 120, "train", exits=1)
+        # validation scenes: training styles and photos, seeds the training never drew
+        seq = demo_scenes.Sequence(a.seed * 100000 + 90000 + i, 120, "train", exits=1 + i % 2)
         demo_scenes.write_sequence(seq, os.path.join(val, "val-%02d" % i))
-    # Two passes: the hold compares with the threshold being chosen, so the first pass tracks
-    # without it and the second with the first pass's threshold in the file.
-    kv = {}
-    for hold in (0, 1):
-        opts = os.path.join(a.out, "calibration_hold%d.txt" % hold)
+
+    def calibrate(window, hold):
+        opts = os.path.join(a.out, "calibration_w%d_hold%d.txt" % (window, hold))
         r = subprocess.run([a.exot, "calibrate", "--weights", exot_path, "--data", val, "--out", opts,
-                            "--exit-window", str(EXIT_WINDOW), "--exit-hold", str(hold), "--threads", str(a.threads)],
+                            "--exit-window", str(window), "--exit-hold", str(hold), "--threads", str(a.threads)],
                            capture_output=True, text=True)
         log(r.stdout + r.stderr, logf)
         if r.returncode != 0:
             raise SystemExit("train_demo: exot calibrate failed")
+        kv, fpr = {}, 1.0
         for line in open(opts):
-            if "=" in line and not line.lstrip().startswith("#"):
+            if "moving average at phi" in line:
+                fpr = float(line.rsplit("FPR", 1)[1])
+            elif "=" in line and not line.lstrip().startswith("#"):
                 k, v = [x.strip() for x in line.split("=", 1)]
                 kv[k] = v
-        subprocess.run(conv + ["--epsilon", kv["odin_epsilon"], "--exit-threshold", kv["exit_threshold"],
-                               "--exit-window", kv["exit_window"]], check=True)
+        return kv, fpr
+
+    # The exit window: the one whose moving average at phi (95% of visible frames kept) lets the
+    # fewest absent frames through, i.e. flags absences soonest without false exits in view.
+    # Then two passes: the hold compares with the threshold being chosen, so the first pass
+    # tracks without it and the second with the first pass's threshold in the file.
+    scores = {}
+    for w in EXIT_WINDOWS:
+        kv, fpr = calibrate(w, 0)
+        scores[w] = (fpr, kv)
+    best = min(EXIT_WINDOWS, key=lambda w: (scores[w][0], w))
+    log("exit window: FPR at phi per window %s -> %d" % ({w: round(v[0], 4) for w, v in scores.items()}, best), logf)
+    kv = scores[best][1]
+    subprocess.run(conv + ["--epsilon", kv["odin_epsilon"], "--exit-threshold", kv["exit_threshold"],
+                           "--exit-window", kv["exit_window"]], check=True)
+    kv, fpr = calibrate(best, 1)
+    subprocess.run(conv + ["--epsilon", kv["odin_epsilon"], "--exit-threshold", kv["exit_threshold"],
+                           "--exit-window", kv["exit_window"]], check=True)
     log("calibrated on %d validation sequences in %.0f s: %s" % (a.val_sequences, time.time() - t, kv), logf)
     return {"calibration": kv}
 
@@ -265,13 +308,15 @@ def main():
     ap.add_argument("--out", required=True, help="output folder (checkpoint, .exot, log)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--sequences", type=int, default=300)
-    ap.add_argument("--steps1", type=int, default=3000, help="box-stage steps")
-    ap.add_argument("--steps2", type=int, default=500, help="head-stage steps")
+    ap.add_argument("--steps1", type=int, default=2500, help="box-stage steps")
+    ap.add_argument("--steps2", type=int, default=1000, help="head-stage steps")
     ap.add_argument("--batch", type=int, default=32)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--exot", help="the exot binary: calibrate epsilon and threshold on validation sequences")
     ap.add_argument("--val-sequences", type=int, default=6)
     ap.add_argument("--from-checkpoint", help="skip training: export (and calibrate) this checkpoint")
+    ap.add_argument("--from-stage1", help="skip stage 1: load this OUT/stage1.pth (written at the end of "
+                    "stage 1 and every 500 steps) and run stage 2 and the export")
     a = ap.parse_args()
     if a.from_checkpoint:
         os.makedirs(a.out, exist_ok=True)
@@ -309,7 +354,21 @@ def main():
     opt = torch.optim.AdamW(trunk, lr=5e-4, weight_decay=1e-4)
     model.train()
     ema = None
-    for step in range(a.steps1):
+    stage1_path = os.path.join(a.out, "stage1.pth")
+
+    def save_stage1(step):
+        torch.save({"model": model.state_dict(), "rng": rng.bit_generator.state, "step": step, "ema": ema},
+                   stage1_path)
+
+    steps1 = a.steps1
+    if a.from_stage1:
+        ck = torch.load(a.from_stage1)
+        model.load_state_dict(ck["model"])
+        rng.bit_generator.state = ck["rng"]
+        ema = ck["ema"]
+        steps1 = 0
+        log("stage 1 skipped: loaded %s (after %d steps)" % (a.from_stage1, ck["step"]), logf)
+    for step in range(steps1):
         for g in opt.param_groups:
             g["lr"] = lr_at(step, a.steps1, 5e-4)
         b = batch(pool, rng, a.batch)
@@ -327,6 +386,8 @@ def main():
         if step % 25 == 0 or step + 1 == a.steps1:
             log("stage 1 step %4d/%d  loss %.4f  L1 %.4f  GIoU %.4f  IoU %.3f  (%.0f s)" %
                 (step, a.steps1, ema[0], ema[1], ema[2], ema[3], time.time() - t1), logf)
+        if (step + 1) % 500 == 0 or step + 1 == a.steps1:
+            save_stage1(step + 1)
     stage1 = {"loss": float(ema[0]), "l1": float(ema[1]), "giou": float(ema[2]), "iou": float(ema[3]),
               "seconds": time.time() - t1}
 
@@ -349,21 +410,24 @@ def main():
         l_cls = F.binary_cross_entropy_with_logits(out["cls_logit"], pos.float())
         f = out["ood_f"]
         l_ce = F.cross_entropy(f[pos], b[4][pos]) if pos.any() else f.sum() * 0
+        # the exit score is max f: below zero without the target, above it with the target
         l_abs = F.softplus(f[~pos].max(1).values).mean() if (~pos).any() else f.sum() * 0
-        loss = l_cls + l_ce + 0.5 * l_abs
+        l_pres = F.softplus(-f[pos].max(1).values).mean() if pos.any() else f.sum() * 0
+        loss = l_cls + l_ce + l_abs + 0.5 * l_pres
         opt.zero_grad()
         loss.backward()
         opt.step()
         with torch.no_grad():
             acc_cls = ((out["cls_logit"] > 0) == pos).float().mean().item()
             acc_ood = (f[pos].argmax(1) == b[4][pos]).float().mean().item() if pos.any() else 0.0
-        cur = np.array([loss.item(), l_cls.item(), l_ce.item(), l_abs.item(), acc_cls, acc_ood])
+        cur = np.array([loss.item(), l_cls.item(), l_ce.item(), l_abs.item(), l_pres.item(), acc_cls, acc_ood])
         ema = cur if ema is None else 0.95 * ema + 0.05 * cur
         if step % 25 == 0 or step + 1 == a.steps2:
-            log("stage 2 step %4d/%d  loss %.4f  BCE %.4f  CE %.4f  absent %.4f  conf acc %.3f  class acc %.3f  (%.0f s)"
-                % (step, a.steps2, *ema, time.time() - t2), logf)
+            log("stage 2 step %4d/%d  loss %.4f  BCE %.4f  CE %.4f  absent %.4f  present %.4f  conf acc %.3f  "
+                "class acc %.3f  (%.0f s)" % (step, a.steps2, *ema, time.time() - t2), logf)
     stage2 = {"loss": float(ema[0]), "bce": float(ema[1]), "ce": float(ema[2]), "absent": float(ema[3]),
-              "conf_acc": float(ema[4]), "class_acc": float(ema[5]), "seconds": time.time() - t2}
+              "present": float(ema[4]), "conf_acc": float(ema[5]), "class_acc": float(ema[6]),
+              "seconds": time.time() - t2}
 
     # --- stage 3: export
     ckpt = os.path.join(a.out, "exot-s.pth.tar")
