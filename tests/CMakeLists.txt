@@ -122,6 +122,9 @@ exot_script_test(torch_model_parity torch_model_parity.sh ${CMAKE_SOURCE_DIR} ${
 set_tests_properties(torch_model_parity PROPERTIES FIXTURES_REQUIRED seed1 SKIP_RETURN_CODE 77 TIMEOUT 300)
 exot_script_test(train_demo_smoke train_demo_smoke.sh ${CMAKE_SOURCE_DIR} ${EXOT_TESTDATA}/train_smoke $<TARGET_FILE:exot>)
 set_tests_properties(train_demo_smoke PROPERTIES TIMEOUT 600)
+# tools/demo_scenes.py: annotated boxes against the drawn plate, every split, four frame sizes.
+add_test(NAME demo_scenes_boxes COMMAND ${SYSTEM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tools/demo_scenes_check.py ${CMAKE_SOURCE_DIR})
+set_tests_properties(demo_scenes_boxes PROPERTIES TIMEOUT 600)
 
 # `exot trax` against a TraX client written from the protocol: boxes equal to `exot track`'s on
 # data/demo_clip (file, memory and data images; stdin/stdout and TCP), malformed messages.

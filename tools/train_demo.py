@@ -2,25 +2,33 @@
 """Train EXOT-S, the small demo member of the EXOT-ST family, on generated belt sequences.
 
     /usr/bin/python3 tools/train_demo.py --out build/demo_train [--exot build/exot] [--seed 1]
-                     [--steps1 N] [--steps2 N] [--sequences N]
+                     [--steps1 N] [--steps2 N] [--sequences N] [--from-stage1 PTH [--anneal N]]
 
 CPU only, 2 threads, deterministic for a given seed and step counts. Stages, as EXOT trains:
-  0. data: `--sequences` generated sequences (tools/demo_scenes.py, training photos only) are
-     rendered once into memory, plus frames of the same scenes with the target removed;
+  0. data: `--sequences` generated sequences (tools/demo_scenes.py, split 'train': its photos,
+     generated floors and belt styles, every rendering choice drawn per sequence) are rendered
+     once into memory at most TRAIN_RENDER_W wide and JPEG-compressed at the sequence's quality,
+     plus frames without the target: the empty belt, another plate in its place, the plate
+     covered; the search region the tracker holds while the plate is out of view is a negative too;
   1. boxes: backbone, bottleneck, transformer and corner head on (template, template, search)
      triples whose search crop is jittered around the target, loss 5 * L1 + 2 * GIoU (STARK's);
+     OUT/stage1.pth is written every 500 steps and at the end;
   2. heads, with the trunk frozen: the confidence head with BCE on positives against crops
      without the target (STARK-ST's second stage), and the OOD head (Generalized ODIN) with
-     cross-entropy over the plate classes on positives. The OOD head also gets a term that
-     upstream's recipe does not have: softplus(max_i f_i) on crops without the target, which
-     pushes its score below zero where the plate is absent (the engine's exit score is max f);
+     cross-entropy over the plate classes on positives. The OOD head also gets terms that
+     upstream's recipe does not have: softplus(max_i f_i) on crops without the target and
+     softplus(-max_i f_i) on crops with it, which put its score below zero where the plate is
+     absent and above where it is present (the engine's exit score is max f);
   3. export: checkpoint in the official layout (`{'net': state_dict}`), converted with
      tools/convert_weights.py with `exit_hold = 1` (weights_format/FORMAT.md); with `--exot`,
-     `exot calibrate` on validation sequences picks the ODIN epsilon and the exit threshold for
-     an EXIT_WINDOW-frame average, in two passes (without the hold, then with it, since the
-     hold compares with that threshold), converting again after each.
-The script prints how long each stage ran and the loss it reached, and writes them to
-OUT/train_log.txt.
+     `exot calibrate` on validation sequences (training styles, unseen seeds) picks the ODIN
+     epsilon and the exit threshold for each exit window of EXIT_WINDOWS without the hold; the
+     window whose average lets the fewest absent frames through at phi is kept, and a second
+     pass with the hold (which compares with that threshold) sets the final phi.
+`--from-stage1 PTH` skips stage 1 (loading its checkpoint); with `--anneal N` it first runs N
+more box steps, the learning rate falling from where the --steps1 schedule left it, for a run
+that was stopped before its end. The script prints how long each stage ran and the loss it
+reached, and writes them to OUT/train_log.txt.
 """
 import argparse
 import json
@@ -307,9 +315,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", required=True, help="output folder (checkpoint, .exot, log)")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--sequences", type=int, default=300)
-    ap.add_argument("--steps1", type=int, default=2500, help="box-stage steps")
-    ap.add_argument("--steps2", type=int, default=1000, help="head-stage steps")
+    ap.add_argument("--sequences", type=int, default=120)
+    ap.add_argument("--steps1", type=int, default=1100, help="box-stage steps")
+    ap.add_argument("--steps2", type=int, default=500, help="head-stage steps")
     ap.add_argument("--batch", type=int, default=32)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--exot", help="the exot binary: calibrate epsilon and threshold on validation sequences")
@@ -317,6 +325,8 @@ def main():
     ap.add_argument("--from-checkpoint", help="skip training: export (and calibrate) this checkpoint")
     ap.add_argument("--from-stage1", help="skip stage 1: load this OUT/stage1.pth (written at the end of "
                     "stage 1 and every 500 steps) and run stage 2 and the export")
+    ap.add_argument("--anneal", type=int, default=0, help="with --from-stage1: N more box-stage steps, the "
+                    "learning rate falling linearly from where the --steps1 schedule left it (for a run stopped early)")
     a = ap.parse_args()
     if a.from_checkpoint:
         os.makedirs(a.out, exist_ok=True)
@@ -360,17 +370,21 @@ def main():
         torch.save({"model": model.state_dict(), "rng": rng.bit_generator.state, "step": step, "ema": ema},
                    stage1_path)
 
-    steps1 = a.steps1
+    steps1, lr_of = a.steps1, (lambda step: lr_at(step, a.steps1, 5e-4))
     if a.from_stage1:
         ck = torch.load(a.from_stage1)
         model.load_state_dict(ck["model"])
         rng.bit_generator.state = ck["rng"]
         ema = ck["ema"]
-        steps1 = 0
-        log("stage 1 skipped: loaded %s (after %d steps)" % (a.from_stage1, ck["step"]), logf)
+        steps1 = a.anneal
+        # --anneal: from the checkpoint's place on the --steps1 schedule down to its floor, linearly
+        lr0 = lr_at(ck["step"], a.steps1, 5e-4)
+        lr_of = (lambda step: min(lr0 * (step + 1) / 20, lr0 + (5e-4 * 0.02 - lr0) * step / max(1, a.anneal)))
+        log("stage 1 %s: loaded %s (after %d steps)" % ("annealed over %d steps from lr %.2e" % (a.anneal, lr0)
+                                                        if a.anneal else "skipped", a.from_stage1, ck["step"]), logf)
     for step in range(steps1):
         for g in opt.param_groups:
-            g["lr"] = lr_at(step, a.steps1, 5e-4)
+            g["lr"] = lr_of(step)
         b = batch(pool, rng, a.batch)
         out = run_model(model, b)
         pred = cxcywh_to_xyxy(out["boxes"])
@@ -383,10 +397,10 @@ def main():
         opt.step()
         cur = np.array([loss.item(), l_l1.item(), l_giou.item(), iou.mean().item()])
         ema = cur if ema is None else 0.95 * ema + 0.05 * cur
-        if step % 25 == 0 or step + 1 == a.steps1:
+        if step % 25 == 0 or step + 1 == steps1:
             log("stage 1 step %4d/%d  loss %.4f  L1 %.4f  GIoU %.4f  IoU %.3f  (%.0f s)" %
-                (step, a.steps1, ema[0], ema[1], ema[2], ema[3], time.time() - t1), logf)
-        if (step + 1) % 500 == 0 or step + 1 == a.steps1:
+                (step, steps1, ema[0], ema[1], ema[2], ema[3], time.time() - t1), logf)
+        if not a.from_stage1 and ((step + 1) % 500 == 0 or step + 1 == a.steps1):
             save_stage1(step + 1)
     stage1 = {"loss": float(ema[0]), "l1": float(ema[1]), "giou": float(ema[2]), "iou": float(ema[3]),
               "seconds": time.time() - t1}
