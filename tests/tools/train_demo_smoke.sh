@@ -13,7 +13,8 @@ rm -rf "$out"
 test "$(wc -l < "$out/results.tsv")" -eq 6 || { echo "expected a header and 5 rows in results.tsv" >&2; exit 1; }
 # stage 2 and the export again from the stage-1 checkpoint the run left
 "$py" "$src/tools/train_demo.py" --out "$out/from_stage1" --sequences 4 --steps1 3 --steps2 3 --batch 4 \
-  --from-stage1 "$out/stage1.pth" | grep -q "stage 1 skipped: loaded .* (after 3 steps)" \
+  --from-stage1 "$out/stage1.pth" > "$out/from_stage1.log"
+grep -q "stage 1 skipped: loaded .* (after 3 steps)" "$out/from_stage1.log" \
   || { echo "--from-stage1 did not load the stage-1 checkpoint" >&2; exit 1; }
 "$exot" info "$out/from_stage1/exot-s.exot" | grep -q "exot-st (backbone" || { echo "exot info did not read the model trained from the stage-1 checkpoint" >&2; exit 1; }
 echo "train_demo smoke run ok"
