@@ -51,6 +51,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import demo_scenes  # noqa: E402
 import exot_arch  # noqa: E402
+import exot_format  # noqa: E402
 import exot_torch  # noqa: E402
 
 # EXOT-S: the same block types as EXOT-ST50, fewer and narrower, on smaller crops.
@@ -325,6 +326,8 @@ def main():
     ap.add_argument("--from-checkpoint", help="skip training: export (and calibrate) this checkpoint")
     ap.add_argument("--from-stage1", help="skip stage 1: load this OUT/stage1.pth (written at the end of "
                     "stage 1 and every 500 steps) and run stage 2 and the export")
+    ap.add_argument("--init-exot", help="skip stage 1: start from this .exot file's weights (e.g. the committed "
+                    "model) and train its heads (stage 2) on this run's data")
     ap.add_argument("--anneal", type=int, default=0, help="with --from-stage1: N more box-stage steps, the "
                     "learning rate falling linearly from where the --steps1 schedule left it (for a run stopped early)")
     a = ap.parse_args()
@@ -382,6 +385,15 @@ def main():
         lr_of = (lambda step: min(lr0 * (step + 1) / 20, lr0 + (5e-4 * 0.02 - lr0) * step / max(1, a.anneal)))
         log("stage 1 %s: loaded %s (after %d steps)" % ("annealed over %d steps from lr %.2e" % (a.anneal, lr0)
                                                         if a.anneal else "skipped", a.from_stage1, ck["step"]), logf)
+    if a.init_exot:
+        # a trained model's trunk and heads (its .exot file), for stage 2 on this run's data
+        _, tensors = exot_format.read_exot(a.init_exot)
+        sd = {n: torch.from_numpy(np.frombuffer(raw, np.dtype(dt)).reshape(shape).copy()) for n, dt, shape, raw in tensors}
+        missing, unexpected = model.load_state_dict(sd, strict=False)
+        if unexpected or [k for k in missing if not k.endswith("num_batches_tracked")]:
+            raise SystemExit("train_demo: %s does not fit EXOT-S (missing %s, unexpected %s)" % (a.init_exot, missing, unexpected))
+        steps1, ema = 0, np.full(4, float("nan"))
+        log("stage 1 skipped: trunk and heads from %s" % a.init_exot, logf)
     for step in range(steps1):
         for g in opt.param_groups:
             g["lr"] = lr_of(step)
