@@ -17,4 +17,10 @@ test "$(wc -l < "$out/results.tsv")" -eq 6 || { echo "expected a header and 5 ro
 grep -q "stage 1 skipped: loaded .* (after 3 steps)" "$out/from_stage1.log" \
   || { echo "--from-stage1 did not load the stage-1 checkpoint" >&2; exit 1; }
 "$exot" info "$out/from_stage1/exot-s.exot" | grep -q "exot-st (backbone" || { echo "exot info did not read the model trained from the stage-1 checkpoint" >&2; exit 1; }
+# stage 2 only, from the trained file's weights
+"$py" "$src/tools/train_demo.py" --out "$out/init_exot" --sequences 4 --steps2 3 --batch 4 \
+  --init-exot "$out/exot-s.exot" > "$out/init_exot.log"
+grep -q "stage 1 skipped: trunk and heads from" "$out/init_exot.log" \
+  || { echo "--init-exot did not load the model file" >&2; exit 1; }
+"$exot" info "$out/init_exot/exot-s.exot" | grep -q "exot-st (backbone" || { echo "exot info did not read the model trained from --init-exot" >&2; exit 1; }
 echo "train_demo smoke run ok"
