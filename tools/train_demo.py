@@ -2,25 +2,33 @@
 """Train EXOT-S, the small demo member of the EXOT-ST family, on generated belt sequences.
 
     /usr/bin/python3 tools/train_demo.py --out build/demo_train [--exot build/exot] [--seed 1]
-                     [--steps1 N] [--steps2 N] [--sequences N]
+                     [--steps1 N] [--steps2 N] [--sequences N] [--from-stage1 PTH [--anneal N]]
 
 CPU only, 2 threads, deterministic for a given seed and step counts. Stages, as EXOT trains:
-  0. data: `--sequences` generated sequences (tools/demo_scenes.py, training photos only) are
-     rendered once into memory, plus frames of the same scenes with the target removed;
+  0. data: `--sequences` generated sequences (tools/demo_scenes.py, split 'train': its photos,
+     generated floors and belt styles, every rendering choice drawn per sequence) are rendered
+     once into memory at most TRAIN_RENDER_W wide and JPEG-compressed at the sequence's quality,
+     plus frames without the target: the empty belt, another plate in its place, the plate
+     covered; the search region the tracker holds while the plate is out of view is a negative too;
   1. boxes: backbone, bottleneck, transformer and corner head on (template, template, search)
      triples whose search crop is jittered around the target, loss 5 * L1 + 2 * GIoU (STARK's);
+     OUT/stage1.pth is written every 500 steps and at the end;
   2. heads, with the trunk frozen: the confidence head with BCE on positives against crops
      without the target (STARK-ST's second stage), and the OOD head (Generalized ODIN) with
-     cross-entropy over the plate classes on positives. The OOD head also gets a term that
-     upstream's recipe does not have: softplus(max_i f_i) on crops without the target, which
-     pushes its score below zero where the plate is absent (the engine's exit score is max f);
+     cross-entropy over the plate classes on positives. The OOD head also gets terms that
+     upstream's recipe does not have: softplus(max_i f_i) on crops without the target and
+     softplus(-max_i f_i) on crops with it, which put its score below zero where the plate is
+     absent and above where it is present (the engine's exit score is max f);
   3. export: checkpoint in the official layout (`{'net': state_dict}`), converted with
      tools/convert_weights.py with `exit_hold = 1` (weights_format/FORMAT.md); with `--exot`,
-     `exot calibrate` on validation sequences picks the ODIN epsilon and the exit threshold for
-     an EXIT_WINDOW-frame average, in two passes (without the hold, then with it, since the
-     hold compares with that threshold), converting again after each.
-The script prints how long each stage ran and the loss it reached, and writes them to
-OUT/train_log.txt.
+     `exot calibrate` on validation sequences (training styles, unseen seeds) picks the ODIN
+     epsilon and the exit threshold for each exit window of EXIT_WINDOWS without the hold; the
+     window whose average lets the fewest absent frames through at phi is kept, and a second
+     pass with the hold (which compares with that threshold) sets the final phi.
+`--from-stage1 PTH` skips stage 1 (loading its checkpoint); with `--anneal N` it first runs N
+more box steps, the learning rate falling from where the --steps1 schedule left it, for a run
+that was stopped before its end. The script prints how long each stage ran and the loss it
+reached, and writes them to OUT/train_log.txt.
 """
 import argparse
 import json
@@ -43,6 +51,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import demo_scenes  # noqa: E402
 import exot_arch  # noqa: E402
+import exot_format  # noqa: E402
 import exot_torch  # noqa: E402
 
 # EXOT-S: the same block types as EXOT-ST50, fewer and narrower, on smaller crops.
@@ -54,9 +63,9 @@ EXOT_S = {
 }
 CENTER_JITTER, SCALE_JITTER = 2.5, 0.25  # search crop jitter (STARK's, scaled to factor 4)
 SEQ_FRAMES = 60
-# The exit decision's moving average: short, because a plate leaves the hand camera's view for
+# The exit decision's moving average is short, because a plate leaves the hand camera's view for
 # 15-35 frames in these scenes (upstream's 20 would flag an exit only as it ends).
-EXIT_WINDOW = 8
+EXIT_WINDOWS = (4, 6, 8, 12)  # the exit decision's moving averages tried on the validation split
 
 
 def log(msg, logf=None):
@@ -112,15 +121,35 @@ def box_in_crop(box, origin, out):
 # ---------------------------------------------------------------------------------------------
 # Data: sequences rendered once.
 
+# Training frames are drawn at most this wide (tools/demo_scenes.py RENDER_MAX_W is for the
+# written sets): the crops are 64/128 px, and 18000 frames must fit in memory.
+TRAIN_RENDER_W = 400
+
+
 def render_sequence(seed):
-    seq = demo_scenes.Sequence(seed, SEQ_FRAMES, "train")
-    frames = np.stack([seq.frame(t) for t in range(seq.n)])
+    """Frames (JPEG-compressed as the sequence's camera would), boxes in the rendered frames and
+    frames without the target: empty belt, another plate in its place, the plate covered."""
+    seq = demo_scenes.Sequence(seed, SEQ_FRAMES, "train", render_max_w=TRAIN_RENDER_W)
+    q = seq.style["jpeg"]
+    frames = np.stack([demo_scenes.jpeg_roundtrip(seq.render(t), q) for t in range(seq.n)])
+    r = seq.r
+    boxes = [None if b is None else tuple(v * r for v in b) for b in seq.boxes]
     rng = np.random.default_rng(seed + 77)
-    visible = [t for t in range(seq.n) if seq.boxes[t] is not None]
-    empty_t = rng.choice(visible, size=min(6, len(visible)), replace=False) if visible else []
-    empties = [(seq.frame(int(t), with_target=False), seq.boxes[int(t)]) for t in empty_t]
+    visible = [t for t in range(seq.n) if boxes[t] is not None]
+    negs = []
+    for kind, count in (("empty", 4), ("substitute", 3), ("cover", 2)):
+        for t in (rng.choice(visible, size=min(count, len(visible)), replace=False) if visible else []):
+            im = seq.render(int(t), with_target=False, substitute=kind == "substitute", cover=kind == "cover")
+            negs.append((demo_scenes.jpeg_roundtrip(im, q), boxes[int(t)]))
+    # out of view: where the tracker holds its search (the last box seen before the exit)
+    held, last = [], None
+    for t in range(seq.n):
+        if boxes[t] is not None:
+            last = boxes[t]
+        elif last is not None:
+            held.append((t, last))
     vis = np.array([seq.visible_fraction(t) for t in range(seq.n)])
-    return {"frames": frames, "boxes": seq.boxes, "vis": vis, "cls": seq.cls, "empties": empties}
+    return {"frames": frames, "boxes": boxes, "vis": vis, "cls": seq.cls, "negatives": negs, "held": held}
 
 
 class Pool:
@@ -146,14 +175,20 @@ class Pool:
                 im = s["frames"][t]
             else:
                 kind = rng.uniform()
-                if kind < 0.6 and s["empties"]:
-                    im, box = s["empties"][rng.integers(len(s["empties"]))]
+                if kind < 0.6 and s["negatives"]:
+                    # empty belt, another plate where the target was, the target covered
+                    im, box = s["negatives"][rng.integers(len(s["negatives"]))]
+                elif kind < 0.8 and s["held"]:
+                    # out of view: the search region where the tracker holds it
+                    t, box = s["held"][rng.integers(len(s["held"]))]
+                    im = s["frames"][t]
                 else:
                     # the target elsewhere: a window well away from it (or it is out of view)
                     t = int(rng.integers(len(s["boxes"])))
                     im = s["frames"][t]
                     b = s["boxes"][t]
-                    w = h = rng.uniform(25, 60)
+                    side = math.sqrt(s["boxes"][t0][2] * s["boxes"][t0][3])
+                    w = h = side * rng.uniform(0.6, 1.4)
                     for _ in range(20):
                         x = rng.uniform(-w / 2, im.shape[1] - w / 2)
                         y = rng.uniform(-h / 2, im.shape[0] - h / 2)
@@ -236,26 +271,43 @@ def export(a, ckpt, logf):
     t = time.time()
     val = os.path.join(a.out, "validation")
     for i in range(a.val_sequences):
-        # validation scenes: training photos, seeds the training never drew
-        seq = demo_scenes.Sequence(a.seed * 100000 + 90000 + i, 120, "train", exits=1)
+        # validation scenes: training styles and photos, seeds the training never drew
+        seq = demo_scenes.Sequence(a.seed * 100000 + 90000 + i, 120, "train", exits=1 + i % 2)
         demo_scenes.write_sequence(seq, os.path.join(val, "val-%02d" % i))
-    # Two passes: the hold compares with the threshold being chosen, so the first pass tracks
-    # without it and the second with the first pass's threshold in the file.
-    kv = {}
-    for hold in (0, 1):
-        opts = os.path.join(a.out, "calibration_hold%d.txt" % hold)
+
+    def calibrate(window, hold):
+        opts = os.path.join(a.out, "calibration_w%d_hold%d.txt" % (window, hold))
         r = subprocess.run([a.exot, "calibrate", "--weights", exot_path, "--data", val, "--out", opts,
-                            "--exit-window", str(EXIT_WINDOW), "--exit-hold", str(hold), "--threads", str(a.threads)],
+                            "--exit-window", str(window), "--exit-hold", str(hold), "--threads", str(a.threads)],
                            capture_output=True, text=True)
         log(r.stdout + r.stderr, logf)
         if r.returncode != 0:
             raise SystemExit("train_demo: exot calibrate failed")
+        kv, fpr = {}, 1.0
         for line in open(opts):
-            if "=" in line and not line.lstrip().startswith("#"):
+            if "moving average at phi" in line:
+                fpr = float(line.rsplit("FPR", 1)[1])
+            elif "=" in line and not line.lstrip().startswith("#"):
                 k, v = [x.strip() for x in line.split("=", 1)]
                 kv[k] = v
-        subprocess.run(conv + ["--epsilon", kv["odin_epsilon"], "--exit-threshold", kv["exit_threshold"],
-                               "--exit-window", kv["exit_window"]], check=True)
+        return kv, fpr
+
+    # The exit window: the one whose moving average at phi (95% of visible frames kept) lets the
+    # fewest absent frames through, i.e. flags absences soonest without false exits in view.
+    # Then two passes: the hold compares with the threshold being chosen, so the first pass
+    # tracks without it and the second with the first pass's threshold in the file.
+    scores = {}
+    for w in EXIT_WINDOWS:
+        kv, fpr = calibrate(w, 0)
+        scores[w] = (fpr, kv)
+    best = min(EXIT_WINDOWS, key=lambda w: (scores[w][0], w))
+    log("exit window: FPR at phi per window %s -> %d" % ({w: round(v[0], 4) for w, v in scores.items()}, best), logf)
+    kv = scores[best][1]
+    subprocess.run(conv + ["--epsilon", kv["odin_epsilon"], "--exit-threshold", kv["exit_threshold"],
+                           "--exit-window", kv["exit_window"]], check=True)
+    kv, fpr = calibrate(best, 1)
+    subprocess.run(conv + ["--epsilon", kv["odin_epsilon"], "--exit-threshold", kv["exit_threshold"],
+                           "--exit-window", kv["exit_window"]], check=True)
     log("calibrated on %d validation sequences in %.0f s: %s" % (a.val_sequences, time.time() - t, kv), logf)
     return {"calibration": kv}
 
@@ -264,14 +316,20 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", required=True, help="output folder (checkpoint, .exot, log)")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--sequences", type=int, default=300)
-    ap.add_argument("--steps1", type=int, default=3000, help="box-stage steps")
+    ap.add_argument("--sequences", type=int, default=120)
+    ap.add_argument("--steps1", type=int, default=1100, help="box-stage steps")
     ap.add_argument("--steps2", type=int, default=500, help="head-stage steps")
     ap.add_argument("--batch", type=int, default=32)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--exot", help="the exot binary: calibrate epsilon and threshold on validation sequences")
     ap.add_argument("--val-sequences", type=int, default=6)
     ap.add_argument("--from-checkpoint", help="skip training: export (and calibrate) this checkpoint")
+    ap.add_argument("--from-stage1", help="skip stage 1: load this OUT/stage1.pth (written at the end of "
+                    "stage 1 and every 500 steps) and run stage 2 and the export")
+    ap.add_argument("--init-exot", help="skip stage 1: start from this .exot file's weights (e.g. the committed "
+                    "model) and train its heads (stage 2) on this run's data")
+    ap.add_argument("--anneal", type=int, default=0, help="with --from-stage1: N more box-stage steps, the "
+                    "learning rate falling linearly from where the --steps1 schedule left it (for a run stopped early)")
     a = ap.parse_args()
     if a.from_checkpoint:
         os.makedirs(a.out, exist_ok=True)
@@ -309,9 +367,36 @@ def main():
     opt = torch.optim.AdamW(trunk, lr=5e-4, weight_decay=1e-4)
     model.train()
     ema = None
-    for step in range(a.steps1):
+    stage1_path = os.path.join(a.out, "stage1.pth")
+
+    def save_stage1(step):
+        torch.save({"model": model.state_dict(), "rng": rng.bit_generator.state, "step": step, "ema": ema},
+                   stage1_path)
+
+    steps1, lr_of = a.steps1, (lambda step: lr_at(step, a.steps1, 5e-4))
+    if a.from_stage1:
+        ck = torch.load(a.from_stage1)
+        model.load_state_dict(ck["model"])
+        rng.bit_generator.state = ck["rng"]
+        ema = ck["ema"]
+        steps1 = a.anneal
+        # --anneal: from the checkpoint's place on the --steps1 schedule down to its floor, linearly
+        lr0 = lr_at(ck["step"], a.steps1, 5e-4)
+        lr_of = (lambda step: min(lr0 * (step + 1) / 20, lr0 + (5e-4 * 0.02 - lr0) * step / max(1, a.anneal)))
+        log("stage 1 %s: loaded %s (after %d steps)" % ("annealed over %d steps from lr %.2e" % (a.anneal, lr0)
+                                                        if a.anneal else "skipped", a.from_stage1, ck["step"]), logf)
+    if a.init_exot:
+        # a trained model's trunk and heads (its .exot file), for stage 2 on this run's data
+        _, tensors = exot_format.read_exot(a.init_exot)
+        sd = {n: torch.from_numpy(np.frombuffer(raw, np.dtype(dt)).reshape(shape).copy()) for n, dt, shape, raw in tensors}
+        missing, unexpected = model.load_state_dict(sd, strict=False)
+        if unexpected or [k for k in missing if not k.endswith("num_batches_tracked")]:
+            raise SystemExit("train_demo: %s does not fit EXOT-S (missing %s, unexpected %s)" % (a.init_exot, missing, unexpected))
+        steps1, ema = 0, np.full(4, float("nan"))
+        log("stage 1 skipped: trunk and heads from %s" % a.init_exot, logf)
+    for step in range(steps1):
         for g in opt.param_groups:
-            g["lr"] = lr_at(step, a.steps1, 5e-4)
+            g["lr"] = lr_of(step)
         b = batch(pool, rng, a.batch)
         out = run_model(model, b)
         pred = cxcywh_to_xyxy(out["boxes"])
@@ -324,9 +409,11 @@ def main():
         opt.step()
         cur = np.array([loss.item(), l_l1.item(), l_giou.item(), iou.mean().item()])
         ema = cur if ema is None else 0.95 * ema + 0.05 * cur
-        if step % 25 == 0 or step + 1 == a.steps1:
+        if step % 25 == 0 or step + 1 == steps1:
             log("stage 1 step %4d/%d  loss %.4f  L1 %.4f  GIoU %.4f  IoU %.3f  (%.0f s)" %
-                (step, a.steps1, ema[0], ema[1], ema[2], ema[3], time.time() - t1), logf)
+                (step, steps1, ema[0], ema[1], ema[2], ema[3], time.time() - t1), logf)
+        if not a.from_stage1 and ((step + 1) % 500 == 0 or step + 1 == a.steps1):
+            save_stage1(step + 1)
     stage1 = {"loss": float(ema[0]), "l1": float(ema[1]), "giou": float(ema[2]), "iou": float(ema[3]),
               "seconds": time.time() - t1}
 
@@ -349,21 +436,24 @@ def main():
         l_cls = F.binary_cross_entropy_with_logits(out["cls_logit"], pos.float())
         f = out["ood_f"]
         l_ce = F.cross_entropy(f[pos], b[4][pos]) if pos.any() else f.sum() * 0
+        # the exit score is max f: below zero without the target, above it with the target
         l_abs = F.softplus(f[~pos].max(1).values).mean() if (~pos).any() else f.sum() * 0
-        loss = l_cls + l_ce + 0.5 * l_abs
+        l_pres = F.softplus(-f[pos].max(1).values).mean() if pos.any() else f.sum() * 0
+        loss = l_cls + l_ce + l_abs + 0.5 * l_pres
         opt.zero_grad()
         loss.backward()
         opt.step()
         with torch.no_grad():
             acc_cls = ((out["cls_logit"] > 0) == pos).float().mean().item()
             acc_ood = (f[pos].argmax(1) == b[4][pos]).float().mean().item() if pos.any() else 0.0
-        cur = np.array([loss.item(), l_cls.item(), l_ce.item(), l_abs.item(), acc_cls, acc_ood])
+        cur = np.array([loss.item(), l_cls.item(), l_ce.item(), l_abs.item(), l_pres.item(), acc_cls, acc_ood])
         ema = cur if ema is None else 0.95 * ema + 0.05 * cur
         if step % 25 == 0 or step + 1 == a.steps2:
-            log("stage 2 step %4d/%d  loss %.4f  BCE %.4f  CE %.4f  absent %.4f  conf acc %.3f  class acc %.3f  (%.0f s)"
-                % (step, a.steps2, *ema, time.time() - t2), logf)
+            log("stage 2 step %4d/%d  loss %.4f  BCE %.4f  CE %.4f  absent %.4f  present %.4f  conf acc %.3f  "
+                "class acc %.3f  (%.0f s)" % (step, a.steps2, *ema, time.time() - t2), logf)
     stage2 = {"loss": float(ema[0]), "bce": float(ema[1]), "ce": float(ema[2]), "absent": float(ema[3]),
-              "conf_acc": float(ema[4]), "class_acc": float(ema[5]), "seconds": time.time() - t2}
+              "present": float(ema[4]), "conf_acc": float(ema[5]), "class_acc": float(ema[6]),
+              "seconds": time.time() - t2}
 
     # --- stage 3: export
     ckpt = os.path.join(a.out, "exot-s.pth.tar")
