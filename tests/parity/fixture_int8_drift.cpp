@@ -2,7 +2,7 @@
 // updates, so every frame sees the same crop in both precisions, at the int8 kernel level of
 // this run (EXOT_ISA picks it; CI runs it at avx512, avx2 and avxvnni):
 //   - the bottleneck feature of the search crop within 3.5e-2 relative L2 error on every frame
-//     (measured 2.7% at avx512 when written: above the 2% the int8 issue asked for; 8-bit
+//     (measured 2.7% at avx512 when written: above the 2% bound set for int8; 8-bit
 //     operands through the ~50 convolutions of the backbone, see README, Precision); 6.5e-2 at
 //     the avx2 level, whose weights keep 7 bits (measured 4.9%);
 //   - the OOD score and its perturbed version within 5e-2 (avx2: 7e-2) of max(1, |fp32 score|)

@@ -17,7 +17,7 @@
 //   exit (the robot stopped while the target was still there) and the absence is detected with
 //   delay 0. Likewise a flag kept after the target returns is a false exit of those frames.
 //
-// The summary pools the events of all sequences and checks issue #18's event targets:
+// The summary pools the events of all sequences and checks the event targets a robot needs:
 // every absence longer than 10 frames detected, median delay (over the detected absences)
 // <= 5 frames, no false exit longer than 3 frames.
 #pragma once
