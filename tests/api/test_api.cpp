@@ -271,6 +271,29 @@ TEST_CASE("errors: bad frames, bad boxes, track before init, null model") {
     CHECK_THROWS_AS(api::load_image(exot_test::testdata_dir() + "/missing.png"), std::runtime_error);
 }
 
+namespace {
+
+// Loads the tiny model in `p` and tracks the clip: finite boxes and scores on every frame. The
+// first frame crops around the same box as fp32, so its OOD score (read from the backbone
+// feature) is within `score_tol` of fp32's (relative to max(1, |score|)); later crops follow
+// each precision's own boxes.
+void track_clip_in(api::Precision p, const char* name, float score_tol) {
+    const auto model = api::Model::load(tiny(), p);
+    CHECK(model->precision() == p);
+    CHECK(model->describe().find(name) != std::string::npos);
+    api::Tracker t(model);
+    t.init(clip()[0].view(), kInit);
+    for (int i = 1; i < kFrames; ++i) {
+        const api::TrackOutput o = t.track(clip()[size_t(i)].view());
+        CHECK(std::isfinite(o.box.x));
+        CHECK(std::isfinite(o.score_perturbed));
+        if (i == 1)
+            CHECK(std::fabs(o.score - reference()[0].score) <= score_tol * std::max(1.f, std::fabs(reference()[0].score)));
+    }
+}
+
+}  // namespace
+
 TEST_CASE("Model::load with Precision::BF16: tracks where the CPU has AVX512_BF16, a clear error elsewhere") {
     api::set_num_threads(1);
     CHECK(api::Model::load(tiny())->precision() == api::Precision::FP32);
@@ -283,19 +306,7 @@ TEST_CASE("Model::load with Precision::BF16: tracks where the CPU has AVX512_BF1
         }
         return;
     }
-    const auto model = api::Model::load(tiny(), api::Precision::BF16);
-    CHECK(model->precision() == api::Precision::BF16);
-    CHECK(model->describe().find("bf16") != std::string::npos);
-    api::Tracker t(model);
-    t.init(clip()[0].view(), kInit);
-    for (int i = 1; i < kFrames; ++i) {
-        const api::TrackOutput o = t.track(clip()[size_t(i)].view());
-        CHECK(std::isfinite(o.box.x));
-        CHECK(std::isfinite(o.score_perturbed));
-        // The first frame crops around the same box as fp32: its OOD score (read from the backbone
-        // feature) is close. Later crops follow each precision's own boxes.
-        if (i == 1) CHECK(std::fabs(o.score - reference()[0].score) <= 0.02f * std::max(1.f, std::fabs(reference()[0].score)));
-    }
+    track_clip_in(api::Precision::BF16, "bf16", 0.02f);
 }
 
 TEST_CASE("Model::load with Precision::INT8: tracks at the int8 kernel level, the first frame's score close to fp32") {
@@ -312,17 +323,7 @@ TEST_CASE("Model::load with Precision::INT8: tracks at the int8 kernel level, th
         MESSAGE("skipped the int8 run: " << e.what());
         return;
     }
-    const auto model = api::Model::load(tiny(), api::Precision::INT8);
-    CHECK(model->precision() == api::Precision::INT8);
-    CHECK(model->describe().find("int8") != std::string::npos);
-    api::Tracker t(model);
-    t.init(clip()[0].view(), kInit);
-    for (int i = 1; i < kFrames; ++i) {
-        const api::TrackOutput o = t.track(clip()[size_t(i)].view());
-        CHECK(std::isfinite(o.box.x));
-        CHECK(std::isfinite(o.score_perturbed));
-        if (i == 1) CHECK(std::fabs(o.score - reference()[0].score) <= 0.05f * std::max(1.f, std::fabs(reference()[0].score)));
-    }
+    track_clip_in(api::Precision::INT8, "int8", 0.05f);
 }
 
 TEST_CASE("robot loop API: state, offsets only when measured, capture time returned, metric offset, size check") {

@@ -56,13 +56,6 @@ std::string make_sequence() {
     return dir;
 }
 
-std::string read_file(const std::string& path) {
-    std::ifstream f(path);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-}
-
 // The `exit` column of results.tsv, row per frame.
 std::vector<int> exit_column(const std::string& path) {
     std::ifstream f(path);
@@ -206,7 +199,7 @@ TEST_CASE("calibrate's fixed-point rounds with the hold and hysteresis: track --
     // The file's own promise line names the pooled TPR of those frames.
     char promise[64];
     std::snprintf(promise, sizeof promise, "pooled over frames: TPR %.4f", kept / 37.0);
-    CHECK(contains(read_file(cfg), promise));
+    CHECK(contains(read_text(cfg), promise));
 }
 
 TEST_CASE("calibrate --halve halves the best epsilon; --data repeats") {

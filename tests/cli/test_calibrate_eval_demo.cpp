@@ -26,13 +26,6 @@ const ScratchDir scratch("calibrate_eval_demo");
 const std::string kDemo = std::string(EXOT_SOURCE_DIR) + "/data/demo";
 const std::string kModel = std::string(EXOT_SOURCE_DIR) + "/models/exot-s.exot";
 
-std::string read_all(const std::string& path) {
-    std::ifstream f(path);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-}
-
 // The number after `key` in `s`; NaN when absent.
 double number_after(const std::string& s, const std::string& key) {
     const size_t at = s.find(key);
@@ -53,7 +46,7 @@ TEST_CASE("calibrate then eval --config on data/demo: eval's exit flag keeps the
     REQUIRE(rc == 0);
     CHECK(contains(out, "tracker settings: exit_hold 1 (the weights file's)"));
     CHECK(contains(out, "exot calibrate: round 0/8: hold at "));
-    const std::string file = read_all(cfg);
+    const std::string file = read_text(cfg);
     const double target = number_after(file, "(target TPR ");
     const double promised = number_after(file, "pooled over frames: TPR ");
     REQUIRE(target == 0.95);

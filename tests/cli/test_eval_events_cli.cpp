@@ -26,13 +26,6 @@ const ScratchDir scratch("eval_events_cli");
 const std::string kDemo = std::string(EXOT_SOURCE_DIR) + "/data/demo";
 const std::string kModel = std::string(EXOT_SOURCE_DIR) + "/models/exot-s.exot";
 
-std::string read_all(const std::string& path) {
-    std::ifstream f(path);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-}
-
 // The events of one sequence as the text report and the JSON spell them, found the plain way:
 // frame by frame, an absence starts where an absent tracked frame follows a present or untracked
 // one, a false exit where a flagged present frame follows an unflagged or absent one.
@@ -106,8 +99,8 @@ TEST_CASE("eval's event report on data/demo agrees with the events found frame b
                                " --no-plots --threads 1";
     REQUIRE(run_exot("eval" + common + " --out " + quoted(out) + " --json " + quoted(json), &text) == 0);
     INFO(text);
-    const std::string js = read_all(json);
-    const std::string summary = read_all(out + "/summary.txt");
+    const std::string js = read_text(json);
+    const std::string summary = read_text(out + "/summary.txt");
     CHECK(contains(summary, "exit events ("));  // the report is in summary.txt too, under the table
 
     int absences = 0, detected = 0, false_exits = 0, longest = 0;
@@ -148,7 +141,7 @@ TEST_CASE("eval's event report on data/demo agrees with the events found frame b
     for (int k = 0; k < 2; ++k)
         REQUIRE(run_exot("eval" + common + " --out " + quoted(sharded) + " --shard " + std::to_string(k) + "/2", &o) == 0);
     REQUIRE(run_exot("eval --merge " + quoted(sharded) + common + " --json " + quoted(mjson), &o) == 0);
-    CHECK(events_blocks(read_all(mjson)) == blocks);
-    const std::string merged_summary = read_all(sharded + "/summary.txt");
+    CHECK(events_blocks(read_text(mjson)) == blocks);
+    const std::string merged_summary = read_text(sharded + "/summary.txt");
     CHECK(merged_summary.substr(merged_summary.find("exit events (")) == summary.substr(summary.find("exit events (")));
 }
