@@ -1,6 +1,7 @@
 #include "engine/thread_pool.h"
 
 #include <immintrin.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -28,13 +29,43 @@ constexpr uint64_t pack_range(uint64_t lo, uint64_t hi) { return hi << 32 | lo; 
 
 // Spin budgets, in time rather than pause counts (a pause takes 10 to 150 cycles depending on
 // the core). A worker spins this long after a job for the next one, then sleeps: the graph's
-// nodes follow each other within microseconds, but a longer spin would only take CPU time from
-// whatever else runs on the core (a robot PC's camera driver or control loop).
+// nodes follow each other within microseconds, so on a quiet machine a futex wake-up per node
+// would cost more than many of the nodes.
 constexpr auto kWorkerSpin = std::chrono::microseconds(100);
 // The caller, out of tasks, spins this long for the workers still finishing theirs, then
 // yields between checks: a worker that shares the caller's core can only finish if the caller
 // lets it run.
 constexpr auto kCallerSpin = std::chrono::microseconds(20);
+
+// Whether another process is competing for the pool's cores: the OS took a core away from one
+// of the pool's threads (an involuntary context switch) within the last kContendedFor. A thread
+// that spins on a shared core burns the share the scheduler would otherwise give it when its
+// tasks need it, and a spinning thread counts as a CPU hog the scheduler then preempts
+// mid-task, holding up every thread that waits for that task. So under contention no thread of
+// the pool spins: idle workers sleep at once and the waiting caller yields at once. Measured
+// with one core kept busy (exot bench --contend, fp32, avx512): 1.83x the quiet frame
+// spinning, 1.46x not; on a quiet machine spinning saves about 5% of an int8 frame (the futex
+// wake-ups), so it stays there. Each thread checks its own count; the verdict is the pool's.
+constexpr auto kContendedFor = std::chrono::milliseconds(200);
+
+int64_t steady_ns() {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+}
+
+bool note_contention(std::atomic<int64_t>& contended_until_ns) {
+    const int64_t now = steady_ns();
+#ifdef RUSAGE_THREAD
+    thread_local long switches = -1;  // this thread's involuntary switches when last checked
+    rusage u{};
+    if (getrusage(RUSAGE_THREAD, &u) == 0 && u.ru_nivcsw != switches) {
+        if (switches >= 0)
+            contended_until_ns.store(now + std::chrono::nanoseconds(kContendedFor).count(), std::memory_order_relaxed);
+        switches = u.ru_nivcsw;
+    }
+#endif
+    return now < contended_until_ns.load(std::memory_order_relaxed);
+}
 
 // Spins with pauses until done() or the budget has passed; returns done().
 template <class Done>
@@ -84,9 +115,11 @@ void ThreadPool::worker_loop(int index) {
     const PoolScope own(*this);  // kernels inside this pool's tasks run on this pool
     uint64_t seen = 0;
     for (;;) {
-        // Spin a little: the next node's job usually follows within microseconds.
+        // Spin a little, unless the core is shared: the next node's job usually follows within
+        // microseconds.
         uint64_t g = seen;
-        spin_until([&] { return (g = generation_.load(std::memory_order_acquire)) != seen; }, kWorkerSpin);
+        if (!note_contention(contended_until_ns_))
+            spin_until([&] { return (g = generation_.load(std::memory_order_acquire)) != seen; }, kWorkerSpin);
         if (g == seen) {
             std::unique_lock<std::mutex> lk(mu_);
             cv_.wait(lk, [&] { return generation_.load() != seen; });
@@ -134,7 +167,7 @@ void ThreadPool::parallel_for(int64_t n, const std::function<void(int64_t, int)>
     // No tasks left: close the job and wait for the workers that joined it.
     const int joined = joined_.fetch_or(kClosed, std::memory_order_acq_rel) & ~kClosed;
     auto all_done = [&] { return finished_.load(std::memory_order_acquire) == joined; };
-    if (!spin_until(all_done, kCallerSpin))
+    if (!all_done() && (note_contention(contended_until_ns_) || !spin_until(all_done, kCallerSpin)))
         while (!all_done()) std::this_thread::yield();
     job_ = nullptr;
     std::exception_ptr error;

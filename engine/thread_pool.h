@@ -9,6 +9,8 @@
 // for about 100 us after each job before sleeping, because the graph launches hundreds of small
 // jobs per frame and a futex wake-up per node would cost more than many of the nodes; the
 // caller, once out of tasks, spins briefly for the joined workers and then yields to them.
+// Neither spins while its core is shared with another process (the OS preempted it in the last
+// 200 ms): there spinning only spends the share its tasks need (see note_contention).
 // A worker joins a job only while it is open: the caller closes it once it has run out of
 // tasks and then waits only for the workers that joined, so a worker that the OS has not
 // scheduled in time (another process on the core) never holds the caller up.
@@ -64,6 +66,7 @@ private:
     std::atomic<int> finished_{0};
     std::atomic<uint64_t> generation_{0};
     std::atomic<bool> active_{false};  // a parallel_for owns the workers
+    std::atomic<int64_t> contended_until_ns_{0};  // no thread spins before then (steady clock)
     std::mutex error_mu_;
     std::exception_ptr error_;         // first exception of the current job
     bool stop_ = false;

@@ -203,3 +203,25 @@ TEST_CASE("tasks go to whichever thread is free: a stalled worker takes one task
         CHECK(by_caller == 64);
     }
 }
+
+TEST_CASE("on cores another process keeps busy (no thread spins then), every job still completes") {
+    // Spinning threads as busy as the machine has cores: the pool's threads are preempted, see
+    // it, and switch to sleeping and yielding; a lost wake-up there would hang this test.
+    std::atomic<bool> stop{false};
+    std::vector<std::thread> busy;
+    for (int i = 0; i < std::max(2, hardware_threads()); ++i)
+        busy.emplace_back([&] {
+            volatile uint64_t n = 0;
+            while (!stop.load(std::memory_order_relaxed)) n = n + 1;
+        });
+    ThreadPool pool(2);
+    std::vector<int64_t> slots;
+    bool all_ok = true;
+    // Long enough for the scheduler to preempt the pool's threads many times (slices are ms).
+    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(300);
+    for (int job = 0; all_ok && (job < 2000 || std::chrono::steady_clock::now() < end); ++job)
+        all_ok = run_and_check(pool, 1 + job % 9, slots);
+    stop = true;
+    for (auto& t : busy) t.join();
+    CHECK(all_ok);
+}
