@@ -4,6 +4,7 @@
 #define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -22,13 +23,17 @@ TEST_CASE("int8 drift against fp32 on the demo model, replayed on the fp32 crops
     }
     MESSAGE("int8 kernel level: " << std::string(isa_name(int8_kernel_level())));
     const exot_test::DemoDrift d = exot_test::demo_drift_against_fp32(Precision::INT8);
-    // Measured when written: at avx512 box median 0.11 px, p95 0.56 px, S(x) median 0.8%, S(x_hat)
-    // median 1.6%, 2 exit decisions differ; at avx2 (7-bit weights for vpmaddubsw) 0.16 px,
-    // 1.2 px, 5.6%, 4.8%, 2. Bounds with margin.
+    // Measured (shortcut projections and the feature projection in fp32): at avx512 and avxvnni
+    // box median 0.11 px, p95 1.5 px, S(x) median 0.8%, S(x_hat) median 1.5%, no exit decision
+    // differs, box AUC +0.06 and exit AUROC -0.25 points; at avx2 (7-bit weights for
+    // vpmaddubsw) 0.16 px, 1.3 px, 5.3%, 5.9%, 2 decisions, AUC -0.21 and AUROC +0.10 points.
+    // Bounds with margin, and the issue's 1.5 points for AUC and AUROC on the same crops.
     const bool seven_bit = int8_kernel_level() == Isa::Avx2;
     CHECK(d.box_median <= 1.0);
     CHECK(d.box_p95 <= 3.0);
     CHECK(d.plain_median <= (seven_bit ? 8e-2 : 2e-2));
-    CHECK(d.perturbed_median <= (seven_bit ? 7e-2 : 3e-2));
+    CHECK(d.perturbed_median <= (seven_bit ? 8e-2 : 3e-2));
     CHECK(d.exit_differs <= d.frames / 50);
+    CHECK(std::abs(d.auc_test - d.auc_fp32) <= 0.015);
+    CHECK(std::abs(d.auroc_test - d.auroc_fp32) <= 0.015);
 }

@@ -17,6 +17,11 @@ struct DemoDrift {
     // |score - fp32 score| / max(1, |fp32 score|): S(x) and S(x_hat)
     double plain_median = 0, plain_worst = 0;
     double perturbed_median = 0, perturbed_p95 = 0, perturbed_worst = 0;
+    // The benchmark figures of both precisions on the same crops (mean over the sequences, as
+    // exot eval averages them): box AUC, and exit AUROC of S(x_hat) per frame. Free-running,
+    // a sequence whose trajectories part moves these by points in either direction whatever
+    // the precision; replayed, what moves them is the arithmetic alone.
+    double auc_fp32 = 0, auc_test = 0, auroc_fp32 = 0, auroc_test = 0;
 };
 
 // Runs the replay and prints the figures as one line (doctest MESSAGE).

@@ -34,7 +34,10 @@ Backbone load_backbone(const WeightsFile& f, const ExotConfig& cfg, LayerStore& 
             blk.conv1 = conv_bn(f, st, q + "conv1", q + "bn1", inplanes, planes, 1, 1, 0);
             blk.conv2 = conv_bn(f, st, q + "conv2", q + "bn2", planes, planes, 3, s, 1);
             blk.conv3 = conv_bn(f, st, q + "conv3", q + "bn3", planes, planes * 4, 1, 1, 0);
-            if (bi == 0) blk.downsample = conv_bn(f, st, q + "downsample.0", q + "downsample.1", inplanes, planes * 4, 1, s, 0);
+            if (bi == 0) {
+                blk.downsample = conv_bn(f, st, q + "downsample.0", q + "downsample.1", inplanes, planes * 4, 1, s, 0);
+                st.int8_keeps_fp32.insert(blk.downsample);
+            }
             blocks.push_back(blk);
             inplanes = planes * 4;
         }
@@ -44,6 +47,13 @@ Backbone load_backbone(const WeightsFile& f, const ExotConfig& cfg, LayerStore& 
     b.projection = st.add(make_conv2d_onednn_order(
         ps, tensor_f32(f, "bottleneck.weight", int64_t(cfg.hidden_dim) * inplanes),
         tensor_f32(f, "bottleneck.bias", cfg.hidden_dim), nullptr, nullptr));
+    // int8 leaves in fp32 what carries the whole signal rather than a branch's increment: a
+    // shortcut projection is the residual stream itself, which the following blocks only add
+    // to, and the projection is the feature the transformer and the OOD head read. Measured on
+    // the seed-1 ST50 fixture: the feature's int8 error 2.7% relative L2 with every convolution
+    // in int8, 1.7% with these in fp32 (each other convolution kept in fp32 alone moves it by at
+    // most 0.1 points); the shortcuts and the projection are 4.5% of the frame's MACs.
+    st.int8_keeps_fp32.insert(b.projection);
     return b;
 }
 

@@ -4,6 +4,7 @@
 
 #include <deque>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "kernels/conv/conv2d.h"
@@ -18,6 +19,9 @@ struct LayerStore {
     std::deque<Conv2dInputGrad> conv_grads;
     std::deque<PackedMatrix> matrices;
     std::deque<std::vector<float>> vectors;
+
+    // Convolutions that precision int8 leaves in fp32 (see convert_to_int8).
+    std::unordered_set<const Conv2dLayer*> int8_keeps_fp32;
 
     Conv2dLayer* add(Conv2dLayer c) { convs.push_back(std::move(c)); return &convs.back(); }
     PackedMatrix* add(PackedMatrix m) { matrices.push_back(std::move(m)); return &matrices.back(); }

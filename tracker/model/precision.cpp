@@ -78,7 +78,8 @@ void convert_to_bf16(LayerStore& store) {
 }
 
 void convert_to_int8(LayerStore& store) {
-    for (Conv2dLayer& c : store.convs) convert_to_int8(c);
+    for (Conv2dLayer& c : store.convs)
+        if (!store.int8_keeps_fp32.count(&c)) convert_to_int8(c);
     for (PackedMatrix& m : store.matrices) convert_to_int8(m);
 }
 

@@ -38,8 +38,10 @@ void require_precision(Precision p);
 // before any graph runs). The input-gradient convolutions of the ODIN step stay fp32: only the
 // sign of the gradient is used, and bf16 would flip the sign of its small components.
 void convert_to_bf16(LayerStore& store);
-// The same to int8 (the ODIN input gradient keeps its own fp32 weights, as with bf16).
-// ExotWeights::load converts the store before the OOD head is added: the head stays fp32.
+// The same to int8 (the ODIN input gradient keeps its own fp32 weights, as with bf16), except
+// the convolutions in store.int8_keeps_fp32: the backbone's shortcut projections and its
+// projection to the transformer (load_backbone). ExotWeights::load converts the store before
+// the OOD head is added: the head stays fp32.
 void convert_to_int8(LayerStore& store);
 
 }  // namespace exot
