@@ -6,8 +6,10 @@
 #include <vector>
 
 #include "engine/cpu_features.h"
+#include "kernels/conv/conv2d_int8.h"
 #include "kernels/conv/im2col.h"
 #include "kernels/conv/winograd.h"
+#include "kernels/gemm/gemm_int8.h"
 
 namespace exot {
 
@@ -84,9 +86,11 @@ ConvPath row_path(const Conv2dShape& s) {
 }
 
 // bf16 weights take the tap path too (from a bf16 copy of the padded input) when the
-// AVX512_BF16 kernel runs; the portable bf16 kernel keeps the staged rows, and so does int8.
+// AVX512_BF16 kernel runs; the portable bf16 kernel keeps the staged rows. int8 layers take it
+// from a uint8 copy coded with one scale (conv2d_int8.h says which and why); the others have
+// their rows quantised as the GEMM stages them.
 ConvPath conv_path(const Conv2dLayer& c) {
-    if (c.w.int8()) return row_path(c.s);   // the int8 GEMM quantises the rows it stages
+    if (c.w.int8()) return int8_tap_path(c.s) ? ConvPath::Taps : row_path(c.s);
     if (c.w.bf16() ? bf16_available() && taps_fit(c.s, true) : taps_fit(c.s, false)) return ConvPath::Taps;
     return row_path(c.s);
 }
@@ -290,6 +294,7 @@ size_t conv2d_scratch_floats(const Conv2dLayer& c, int H, int W) {
     const Im2colGeometry g = geometry(c.s, H, W);
     // Enough for either path of a layer that may still be converted to bf16 after planning.
     size_t need = taps_fit(c.s, false) || taps_fit(c.s, true) ? static_cast<size_t>(padded_floats(g)) : 0;
+    if (c.w.int8() && int8_tap_path(c.s)) need = std::max(need, static_cast<size_t>(padded_floats(g) + 3) / 4);
     if (row_path(c.s) == ConvPath::Materialised)
         need = std::max(need, static_cast<size_t>(g.Ho) * g.Wo * static_cast<size_t>(is_pointwise(c.s) ? c.s.cin : g.cols()));
     if (winograd_selected(c, H, W)) need = std::max(need, winograd_scratch_floats(*c.winograd, H, W));
@@ -326,7 +331,15 @@ void conv2d_nhwc(const Conv2dLayer& c, const float* in, int H, int W, float* out
         case ConvPath::Taps: {
             if (!scratch) throw std::invalid_argument("conv2d_nhwc: this convolution needs scratch");
             DirectConvA a;
-            if (c.w.bf16()) {
+            if (c.w.int8()) {
+                // One code for the whole input; a quarter of the fp32 copy the scratch holds.
+                const Int8Code code = int8_tensor_code(in, static_cast<int64_t>(H) * W * c.s.cin);
+                uint8_t* padded = reinterpret_cast<uint8_t*>(scratch);
+                pad_nhwc_u8(g, in, code, padded);
+                a.in_u8 = padded;
+                a.in_scale = code.scale;
+                a.in_zero = code.zero;
+            } else if (c.w.bf16()) {
                 // Half the floats of the fp32 copy the scratch is sized for.
                 uint16_t* padded = reinterpret_cast<uint16_t*>(scratch);
                 pad_nhwc_bf16(g, in, padded);

@@ -6,6 +6,7 @@
 
 #include "engine/thread_pool.h"
 #include "kernels/gemm/gemm_bf16.h"
+#include "kernels/gemm/gemm_int8.h"
 
 namespace exot {
 namespace {
@@ -140,9 +141,9 @@ void gather_strided_pixels(const Im2colGeometry& g, const float* in, float* dst)
 
 namespace {
 
-// The padded rows of pad_nhwc*: the border zero, the interior written by copy(src, dst, n).
+// The padded rows of pad_nhwc*: the border `zero`, the interior written by copy(src, dst, n).
 template <typename T, typename Copy>
-void pad_rows(const Im2colGeometry& g, const float* in, T* padded, Copy copy) {
+void pad_rows(const Im2colGeometry& g, const float* in, T* padded, Copy copy, T zero = T{0}) {
     const int Hp = g.H + 2 * g.pad, Wp = g.W + 2 * g.pad;
     const int64_t row = static_cast<int64_t>(Wp) * g.cin, border = static_cast<int64_t>(g.pad) * g.cin;
     const int64_t interior = static_cast<int64_t>(g.W) * g.cin;
@@ -151,12 +152,12 @@ void pad_rows(const Im2colGeometry& g, const float* in, T* padded, Copy copy) {
             T* d = padded + y * row;
             const int64_t iy = y - g.pad;
             if (iy < 0 || iy >= g.H) {
-                std::fill(d, d + row, T{0});
+                std::fill(d, d + row, zero);
                 continue;
             }
-            std::fill(d, d + border, T{0});
+            std::fill(d, d + border, zero);
             copy(in + iy * interior, d + border, interior);
-            std::fill(d + border + interior, d + row, T{0});
+            std::fill(d + border + interior, d + row, zero);
         }
     });
 }
@@ -167,6 +168,11 @@ void pad_nhwc(const Im2colGeometry& g, const float* in, float* padded) {
     pad_rows(g, in, padded, [](const float* s, float* d, int64_t n) {
         std::memcpy(d, s, static_cast<size_t>(n) * sizeof(float));
     });
+}
+
+void pad_nhwc_u8(const Im2colGeometry& g, const float* in, const Int8Code& code, uint8_t* padded) {
+    pad_rows(g, in, padded, [&](const float* s, uint8_t* d, int64_t n) { int8_quantize_with(code, s, n, d); },
+             static_cast<uint8_t>(code.zero));
 }
 
 void pad_nhwc_bf16(const Im2colGeometry& g, const float* in, uint16_t* padded) {

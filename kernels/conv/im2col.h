@@ -9,6 +9,8 @@
 
 namespace exot {
 
+struct Int8Code;
+
 struct Im2colGeometry {
     int H, W, cin;        // input extent
     int kh, kw, stride, pad;
@@ -44,6 +46,8 @@ void gather_strided_rows(const Im2colGeometry& g, const float* in, int64_t p0, i
 void pad_nhwc(const Im2colGeometry& g, const float* in, float* padded);
 // The same in bf16, rounded as bf16_convert_rows rounds the staged rows of the bf16 GEMM.
 void pad_nhwc_bf16(const Im2colGeometry& g, const float* in, uint16_t* padded);
+// The same as uint8 codes of one Int8Code (gemm_int8.h), the border the code's zero point.
+void pad_nhwc_u8(const Im2colGeometry& g, const float* in, const Int8Code& code, uint8_t* padded);
 inline int64_t padded_floats(const Im2colGeometry& g) {
     return static_cast<int64_t>(g.H + 2 * g.pad) * (g.W + 2 * g.pad) * g.cin;
 }

@@ -120,7 +120,7 @@ void gemm_packed_direct_conv(const DirectConvA& a, const PackedMatrix& B, float*
                              const GemmEpilogue& ep) {
     const int64_t M = static_cast<int64_t>(a.Ho) * a.Wo;
     if (B.bf16()) return gemm_bf16_direct_conv(a, *B.bf16(), C, ldc, ep);
-    if (B.int8()) throw std::invalid_argument("gemm_packed_direct_conv: int8 weights take the row paths");
+    if (B.int8()) return gemm_int8_direct_conv(a, *B.int8(), C, ldc, ep);
     check_packed_args(M, B, C, ldc, ep);
     if (!a.in || !a.seg_offsets || a.seg_len <= 0 || B.k() % a.seg_len != 0 || a.stride <= 0 || a.cin <= 0)
         throw std::invalid_argument("gemm_packed_direct_conv: invalid input description");

@@ -132,6 +132,12 @@ void gemm_packed_rows(int64_t M, const GemmRowFill& fill, const PackedMatrix& B,
 struct DirectConvA {
     const float* in = nullptr;   // padded input [Hp, Wp, cin]
     const uint16_t* in_bf16 = nullptr;   // the same in bf16, read instead for bf16 weights
+    // The same as uint8 codes for int8 weights, one scale and zero point for the whole input
+    // (x = in_scale * (code - in_zero); the border holds in_zero), so that every kernel tap of
+    // an output pixel shares its row's scale (int8_tensor_code in gemm_int8.h).
+    const uint8_t* in_u8 = nullptr;
+    float in_scale = 0.f;
+    int32_t in_zero = 0;
     int Ho = 0, Wo = 0, Wp = 0, stride = 1, cin = 0;
     const int64_t* seg_offsets = nullptr;   // [K / seg_len]
     int64_t seg_len = 0;

@@ -176,7 +176,13 @@ void run_task(const GemmProblem<Traits>& p, const typename Traits::Kernel& kern,
     AWord* buf = nullptr;
     bool copy_blocks = false;   // aliasing fp32 strides: copied one K block at a time
     if (p.conv) {
-        // nothing to stage
+        // Nothing to stage. kRowScales: every row has the input's one scale and zero point.
+        if constexpr (Traits::kRowScales) {
+            row_scales = scales.get<float>(static_cast<size_t>(kern.mr));
+            row_zeros = zeros.get<int32_t>(static_cast<size_t>(kern.mr));
+            std::fill(row_scales, row_scales + kern.mr, p.conv->in_scale);
+            std::fill(row_zeros, row_zeros + kern.mr, p.conv->in_zero);
+        }
     } else if (p.staged) {
         a_ld = p.staged_ld;
         a_base = p.staged + m0 * a_ld;
@@ -272,6 +278,10 @@ void run_task(const GemmProblem<Traits>& p, const typename Traits::Kernel& kern,
                     t.a = Traits::conv_input(*p.conv) + ct.in_offset / Traits::kKPerWord;
                     t.a_seg = p.conv->seg_offsets + k0 / seg_words;
                     t.a_seg_len = seg_words;
+                    if constexpr (Traits::kRowScales) {
+                        t.a_scale = row_scales;
+                        t.a_zero = row_zeros;
+                    }
                 } else {
                     mi = i * mr;
                     t.mr = static_cast<int>(std::min<int64_t>(mr, p.M - mi));

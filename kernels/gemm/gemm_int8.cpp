@@ -70,6 +70,17 @@ void gemm_int8_packed(int64_t M, const float* A, int64_t lda, const PackedInt8& 
     gemm_detail::run_gemm(p, allow_threads);
 }
 
+void gemm_int8_direct_conv(const DirectConvA& a, const PackedInt8& B, float* C, int64_t ldc, const GemmEpilogue& ep) {
+    const int64_t M = static_cast<int64_t>(a.Ho) * a.Wo;
+    check_args(M, B, C, ldc, ep);
+    if (!a.in_u8 || !a.seg_offsets || a.seg_len <= 0 || a.seg_len % 4 != 0 || a.cin % 4 != 0 || B.k % a.seg_len != 0 ||
+        a.stride <= 0)
+        throw std::invalid_argument("gemm_int8_direct_conv: invalid input description");
+    Problem p = problem(M, B, C, ldc, ep);
+    p.conv = &a;
+    gemm_detail::run_gemm(p, true);
+}
+
 void gemm_int8_packed_rows(int64_t M, const GemmRowFill& fill, const PackedInt8& B, float* C, int64_t ldc,
                            const GemmEpilogue& ep) {
     if (!fill) throw std::invalid_argument("gemm_int8_packed_rows: empty fill function");

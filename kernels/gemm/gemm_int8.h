@@ -70,6 +70,17 @@ int int8_weight_qmax(Isa level);
 void int8_quantize_rows(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,
                         float* scales, int32_t* zeros);
 
+// One code for a whole tensor (a direct convolution's input, whose kernel taps must share a
+// scale): the rule of int8_quantize_rows over all n values at once. int8_quantize_with codes
+// values with a given code (clamped to 0..255); a NaN scale (a non-finite value) codes all as 0.
+struct Int8Code {
+    float scale = 0.f;   // (hi - lo) / 255; 0 for an all-zero tensor, NaN for a non-finite one
+    float inv = 0.f;     // 255 / (hi - lo), what the codes are computed with
+    int32_t zero = 0;
+};
+Int8Code int8_tensor_code(const float* x, int64_t n);
+void int8_quantize_with(const Int8Code& code, const float* src, int64_t n, uint8_t* dst);
+
 // B [K, N] (row stride ldb) quantised per column and packed for the current int8_kernel_level().
 PackedMatrix pack_weights_kn_int8(const float* b, int64_t K, int64_t N, int64_t ldb);
 // w [N, K] (a PyTorch Linear weight), as pack_weights.
@@ -84,6 +95,9 @@ void gemm_int8_packed(int64_t M, const float* A, int64_t lda, const PackedInt8& 
 void gemm_int8_packed_rows(int64_t M, const GemmRowFill& fill, const PackedInt8& B, float* C, int64_t ldc,
                            const GemmEpilogue& ep);
 bool gemm_int8_residual_may_be_output(const PackedInt8& B, const GemmEpilogue& ep);
+// A direct convolution (gemm.h's DirectConvA) on the uint8 codes of its padded input (in_u8,
+// in_scale, in_zero): K segments of whole quads, read in place.
+void gemm_int8_direct_conv(const DirectConvA& a, const PackedInt8& B, float* C, int64_t ldc, const GemmEpilogue& ep);
 
 // Test reference: A quantised by int8_quantize_rows, B's quantised values and scales from the
 // packed matrix, integer sums, the kernels' dequantisation formula, then the epilogue in the

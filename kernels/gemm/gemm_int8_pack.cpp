@@ -7,7 +7,9 @@
 #include <cstring>
 #include <memory>
 #include <stdexcept>
+#include <vector>
 
+#include "engine/thread_pool.h"
 #include "kernels/gemm/gemm_bf16.h"
 #include "kernels/gemm/x86/gemm_x86.h"
 
@@ -66,6 +68,47 @@ void quantize_row_plain(const float* s, int64_t K, uint8_t* d, float* scale, int
 }
 
 }  // namespace
+
+Int8Code int8_tensor_code(const float* x, int64_t n) {
+    // Chunks reduced in parallel (min and max are exact, so the split changes nothing).
+    constexpr int64_t kChunk = 1 << 16;
+    const int64_t chunks = (n + kChunk - 1) / kChunk;
+    std::vector<float> lo(static_cast<size_t>(chunks), 0.f), hi(lo.size(), 0.f);
+    std::vector<char> bad(lo.size(), 0);
+    current_pool().parallel_for(chunks, [&](int64_t c, int) {
+        float l = 0.f, h = 0.f;
+        bool finite = true;
+        for (int64_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i) {
+            finite &= std::isfinite(x[i]);
+            l = std::min(l, x[i]);
+            h = std::max(h, x[i]);
+        }
+        lo[static_cast<size_t>(c)] = l;
+        hi[static_cast<size_t>(c)] = h;
+        bad[static_cast<size_t>(c)] = !finite;
+    });
+    float l = 0.f, h = 0.f;
+    for (size_t c = 0; c < lo.size(); ++c) {
+        if (bad[c]) return Int8Code{std::nanf(""), 0.f, 0};
+        l = std::min(l, lo[c]);
+        h = std::max(h, hi[c]);
+    }
+    if (h == l) return Int8Code{0.f, 0.f, 0};
+    const float inv = 255.f / (h - l);
+    return Int8Code{(h - l) / 255.f, inv, static_cast<int32_t>(std::nearbyint(-l * inv))};
+}
+
+void int8_quantize_with(const Int8Code& code, const float* src, int64_t n, uint8_t* dst) {
+    if (!(code.scale > 0.f)) {   // all zero, or not finite (NaN scale)
+        std::memset(dst, static_cast<int>(code.zero), static_cast<size_t>(n));
+        return;
+    }
+    if (active_isa() != Isa::Scalar) return gemm_detail::int8_quantize_with_avx2(code.inv, code.zero, src, n, dst);
+    for (int64_t k = 0; k < n; ++k) {
+        const int q = static_cast<int>(std::nearbyint(src[k] * code.inv)) + code.zero;
+        dst[k] = static_cast<uint8_t>(std::min(255, std::max(0, q)));
+    }
+}
 
 void int8_quantize_rows(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,
                         float* scales, int32_t* zeros) {

@@ -30,7 +30,8 @@ struct Int8Gemm {
     static constexpr bool kRowScales = true;
 
     static Kernel kernel(Isa packed, int width) { return int8_kernel(packed, width, int8_weight_qmax(packed)); }
-    static const uint32_t* conv_input(const DirectConvA&) { return nullptr; }   // int8 takes the row paths
+    // The uint8 codes of a direct convolution's padded input, read a quad at a time.
+    static const uint32_t* conv_input(const DirectConvA& a) { return reinterpret_cast<const uint32_t*>(a.in_u8); }
 
     static int64_t staged_stride(int64_t words) {
         int64_t ld = (words + 15) / 16 * 16;

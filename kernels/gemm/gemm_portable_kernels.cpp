@@ -58,11 +58,12 @@ void bf16_tile(const Bf16Tile& t) {
 void int8_tile(const Int8Tile& t) {
     constexpr int kMaxWidth = 32;
     int32_t acc[kPortableMr][kMaxWidth] = {};
-    const U8Quad* a = t.a;
     for (int64_t q = 0; q < t.kc; ++q) {
         const uint32_t* b = t.b + q * t.b_stride;
+        // Word q of the rows: in place, or in its segment (a direct convolution's taps).
+        const U8Quad* a = t.a_seg ? t.a + t.a_seg[q / t.a_seg_len] / 4 + q % t.a_seg_len : t.a + q;
         for (int r = 0; r < t.mr; ++r) {
-            const uint32_t av = a[r * t.lda + q];
+            const uint32_t av = a[r * t.lda];
             for (int j = 0; j < t.nr; ++j) {
                 int32_t s = 0;
                 for (int i = 0; i < 4; ++i)

@@ -23,11 +23,12 @@ TEST_CASE("int8 drift against fp32 on the demo model, replayed on the fp32 crops
     }
     MESSAGE("int8 kernel level: " << std::string(isa_name(int8_kernel_level())));
     const exot_test::DemoDrift d = exot_test::demo_drift_against_fp32(Precision::INT8);
-    // Measured (shortcut projections and the feature projection in fp32): at avx512 and avxvnni
-    // box median 0.11 px, p95 1.5 px, S(x) median 0.8%, S(x_hat) median 1.5%, no exit decision
-    // differs, box AUC +0.06 and exit AUROC -0.25 points; at avx2 (7-bit weights for
-    // vpmaddubsw) 0.16 px, 1.3 px, 5.3%, 5.9%, 2 decisions, AUC -0.21 and AUROC +0.10 points.
-    // Bounds with margin, and the issue's 1.5 points for AUC and AUROC on the same crops.
+    // Measured (shortcut projections and the feature projection in fp32, 3x3 convolutions on one
+    // code per input map): at avx512 and avxvnni box median 0.11 px, p95 0.78 px, S(x) median
+    // 0.8%, S(x_hat) median 2.0%, 1 exit decision differs, box AUC +0.02 and exit AUROC -0.11
+    // points; at avx2 (7-bit weights for vpmaddubsw) S(x) 5.3%, S(x_hat) 5.8%, 2 decisions, AUC
+    // +0.02 and AUROC -0.04 points. Bounds with margin, and the issue's 1.5 points for AUC and
+    // AUROC on the same crops.
     const bool seven_bit = int8_kernel_level() == Isa::Avx2;
     CHECK(d.box_median <= 1.0);
     CHECK(d.box_p95 <= 3.0);

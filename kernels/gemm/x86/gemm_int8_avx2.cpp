@@ -28,6 +28,24 @@ struct Avx2Ops {
 
 Int8Kernel gemm_int8_kernel_avx2() { return Int8Kernel{Avx2Ops::kMr, 16, &run_tile<Avx2Ops>}; }
 
+// The bytes of int8_quantize_with's plain loop (x * inv rounded to nearest even, + zero,
+// clamped to 0..255), 8 values a step; the clamp makes the unsigned packs exact.
+void int8_quantize_with_avx2(float inv, int32_t zero, const float* src, int64_t n, uint8_t* dst) {
+    const __m256 vinv = _mm256_set1_ps(inv);
+    const __m256i vz = _mm256_set1_epi32(zero), q0 = _mm256_setzero_si256(), q255 = _mm256_set1_epi32(255);
+    int64_t k = 0;
+    for (; k + 8 <= n; k += 8) {
+        __m256i q = _mm256_add_epi32(_mm256_cvtps_epi32(_mm256_mul_ps(_mm256_loadu_ps(src + k), vinv)), vz);
+        q = _mm256_min_epi32(_mm256_max_epi32(q, q0), q255);
+        const __m128i w = _mm_packus_epi32(_mm256_castsi256_si128(q), _mm256_extracti128_si256(q, 1));
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(dst + k), _mm_packus_epi16(w, w));
+    }
+    for (; k < n; ++k) {
+        const int q = static_cast<int>(std::nearbyint(src[k] * inv)) + zero;
+        dst[k] = static_cast<uint8_t>(q < 0 ? 0 : q > 255 ? 255 : q);
+    }
+}
+
 // The bytes of int8_quantize_rows' plain loop: x * (255 / (hi - lo)) rounded to nearest even
 // (vcvtps2dq under the default rounding), + the zero point, clamped to 0..255.
 void int8_quantize_rows_avx2(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,

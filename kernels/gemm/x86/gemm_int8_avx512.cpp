@@ -76,25 +76,29 @@ void tile(const Int8Tile& t) {
 #pragma GCC unroll 14
     for (int r = 0; r < R; ++r) c0[r] = c1[r] = _mm512_setzero_si512();
     const int64_t l = t.lda, l3 = 3 * l;
-    const U8Quad* a0 = t.a;
-    const U8Quad* a4 = t.a + (R > 4 ? 4 * l : 0);
-    const U8Quad* a7 = t.a + (R > 7 ? 7 * l : 0);
-    const U8Quad* a11 = t.a + (R > 11 ? 11 * l : 0);
     const uint32_t* b = t.b;
-    for (int64_t q = 0; q < t.kc; ++q) {
-        const __m512i b0 = _mm512_load_si512(b);
-        const __m512i b1 = _mm512_load_si512(b + 16);
+    // All of K from t.a, or segment by segment (a direct convolution's taps, GemmTileOf::a_seg).
+    const int64_t segs = t.a_seg ? t.kc / t.a_seg_len : 1, seg_len = t.a_seg ? t.a_seg_len : t.kc;
+    for (int64_t s = 0; s < segs; ++s) {
+        const U8Quad* a0 = t.a_seg ? t.a + t.a_seg[s] / 4 : t.a;
+        const U8Quad* a4 = a0 + (R > 4 ? 4 * l : 0);
+        const U8Quad* a7 = a0 + (R > 7 ? 7 * l : 0);
+        const U8Quad* a11 = a0 + (R > 11 ? 11 * l : 0);
+        for (int64_t q = 0; q < seg_len; ++q) {
+            const __m512i b0 = _mm512_load_si512(b);
+            const __m512i b1 = _mm512_load_si512(b + 16);
 #pragma GCC unroll 14
-        for (int r = 0; r < R; ++r) {
-            const __m512i av = bcast(row_ptr(r, a0, a4, a7, a11, l, l3));
-            dpbusd(c0[r], av, b0);
-            dpbusd(c1[r], av, b1);
+            for (int r = 0; r < R; ++r) {
+                const __m512i av = bcast(row_ptr(r, a0, a4, a7, a11, l, l3));
+                dpbusd(c0[r], av, b0);
+                dpbusd(c1[r], av, b1);
+            }
+            ++a0;
+            ++a4;
+            ++a7;
+            ++a11;
+            b += kPanel;
         }
-        ++a0;
-        ++a4;
-        ++a7;
-        ++a11;
-        b += kPanel;
     }
     finish<R>(c0, c1, t);
 }
@@ -108,11 +112,14 @@ void tile_short(const Int8Tile& t) {
     for (int u = 0; u < U; ++u)
 #pragma GCC unroll 3
         for (int r = 0; r < R; ++r) c0[u][r] = c1[u][r] = _mm512_setzero_si512();
-    const U8Quad* a = t.a;
     const int64_t lda = t.lda;
     const uint32_t* b = t.b;
+    // All of K from t.a, or segment by segment (a direct convolution's taps, GemmTileOf::a_seg).
+    const int64_t segs = t.a_seg ? t.kc / t.a_seg_len : 1, seg_len = t.a_seg ? t.a_seg_len : t.kc;
+    for (int64_t s = 0; s < segs; ++s) {
+    const U8Quad* a = t.a_seg ? t.a + t.a_seg[s] / 4 : t.a;
     int64_t q = 0;
-    for (; q + U <= t.kc; q += U) {
+    for (; q + U <= seg_len; q += U) {
 #pragma GCC unroll 8
         for (int u = 0; u < U; ++u) {
             const __m512i b0 = _mm512_load_si512(b + u * kPanel);
@@ -127,7 +134,7 @@ void tile_short(const Int8Tile& t) {
         a += U;
         b += U * kPanel;
     }
-    for (; q < t.kc; ++q) {
+    for (; q < seg_len; ++q) {
         const __m512i b0 = _mm512_load_si512(b);
         const __m512i b1 = _mm512_load_si512(b + 16);
 #pragma GCC unroll 3
@@ -138,6 +145,7 @@ void tile_short(const Int8Tile& t) {
         }
         a += 1;
         b += kPanel;
+    }
     }
 #pragma GCC unroll 8
     for (int u = 1; u < U; ++u)

@@ -78,20 +78,24 @@ void tile16(const Int8Tile& t) {
     __m256i c0[R], c1[R];
 #pragma GCC unroll 6
     for (int r = 0; r < R; ++r) c0[r] = c1[r] = _mm256_setzero_si256();
-    const U8Quad* a = t.a;
     const int64_t lda = t.lda, bs = t.b_stride;
     const uint32_t* b = t.b;
-    for (int64_t q = 0; q < t.kc; ++q) {
-        const __m256i b0 = _mm256_load_si256(reinterpret_cast<const __m256i*>(b));
-        const __m256i b1 = _mm256_load_si256(reinterpret_cast<const __m256i*>(b + 8));
+    // All of K from t.a, or segment by segment (a direct convolution's taps, GemmTileOf::a_seg).
+    const int64_t segs = t.a_seg ? t.kc / t.a_seg_len : 1, seg_len = t.a_seg ? t.a_seg_len : t.kc;
+    for (int64_t s = 0; s < segs; ++s) {
+        const U8Quad* a = t.a_seg ? t.a + t.a_seg[s] / 4 : t.a;
+        for (int64_t q = 0; q < seg_len; ++q) {
+            const __m256i b0 = _mm256_load_si256(reinterpret_cast<const __m256i*>(b));
+            const __m256i b1 = _mm256_load_si256(reinterpret_cast<const __m256i*>(b + 8));
 #pragma GCC unroll 6
-        for (int r = 0; r < R; ++r) {
-            const __m256i av = _mm256_set1_epi32(static_cast<int>(a[r * lda]));
-            Ops::dot(c0[r], av, b0);
-            Ops::dot(c1[r], av, b1);
+            for (int r = 0; r < R; ++r) {
+                const __m256i av = _mm256_set1_epi32(static_cast<int>(a[r * lda]));
+                Ops::dot(c0[r], av, b0);
+                Ops::dot(c1[r], av, b1);
+            }
+            a += 1;
+            b += bs;
         }
-        a += 1;
-        b += bs;
     }
     const __m256i zero = _mm256_setzero_si256();
     const __m256i sum0 = t.b_sum ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(t.b_sum)) : zero;

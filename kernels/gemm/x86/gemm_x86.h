@@ -24,6 +24,9 @@ void int8_quantize_rows_avx2(const float* src, int64_t lds, int64_t rows, int64_
 void int8_quantize_rows_avx512(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,
                                float* scales, int32_t* zeros);
 
+// int8_quantize_with (gemm_int8.h) with AVX2: codes with a given reciprocal scale and zero point.
+void int8_quantize_with_avx2(float inv, int32_t zero, const float* src, int64_t n, uint8_t* dst);
+
 // AVX512_BF16 conversion of rows (see bf16_convert_rows in gemm_bf16.h).
 void bf16_convert_rows_avx512(const float* src, int64_t lds, int64_t rows, int64_t K, uint16_t* dst, int64_t ldd);
 
