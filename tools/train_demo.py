@@ -1,8 +1,11 @@
 #!/usr/bin/python3
 """Train EXOT-S, the small demo member of the EXOT-ST family, on generated belt sequences.
 
-    /usr/bin/python3 tools/train_demo.py --out build/demo_train [--exot build/exot] [--seed 1]
+    /usr/bin/python3 tools/train_demo.py --out build/demo_train [--exot build/exot] [--seed 1] [--size s|m|l]
                      [--steps1 N] [--steps2 N] [--sequences N] [--from-stage1 PTH [--anneal N]]
+
+`--size` picks the network (SIZES: s is EXOT-S, m and l wider and deeper, same crops and
+classes); the files are OUT/exot-<size>.exot and OUT/exot-<size>.pth.tar.
 
 CPU only, 2 threads, deterministic for a given seed and step counts. Stages, as EXOT trains:
   0. data: `--sequences` generated sequences (tools/demo_scenes.py, split 'train': its photos,
@@ -54,13 +57,26 @@ import exot_arch  # noqa: E402
 import exot_format  # noqa: E402
 import exot_torch  # noqa: E402
 
-# EXOT-S: the same block types as EXOT-ST50, fewer and narrower, on smaller crops.
-EXOT_S = {
-    "backbone_layers": [1, 1, 1], "backbone_width": 16, "hidden_dim": 64, "num_heads": 4, "ffn_dim": 256,
-    "enc_layers": 2, "dec_layers": 1, "corner_channels": [64, 32, 16, 8], "cls_head_layers": 3,
-    "ood_classes": len(demo_scenes.CLASSES), "ood_reduce_dim": 64, "ood_mlp_dims": [64, 64],
-    "template_size": 64, "template_factor": 2.0, "search_size": 128, "search_factor": 4.0,
+def exot_config(layers, width, d, heads, ffn, enc, dec, ood_dim):
+    """A demo model's config: the same block types as EXOT-ST50, fewer and narrower, on smaller
+    crops. Only the network's shape differs between sizes; crops and classes are shared."""
+    return {
+        "backbone_layers": layers, "backbone_width": width, "hidden_dim": d, "num_heads": heads, "ffn_dim": ffn,
+        "enc_layers": enc, "dec_layers": dec, "corner_channels": [d, d // 2, d // 4, d // 8], "cls_head_layers": 3,
+        "ood_classes": len(demo_scenes.CLASSES), "ood_reduce_dim": ood_dim, "ood_mlp_dims": [ood_dim, ood_dim],
+        "template_size": 64, "template_factor": 2.0, "search_size": 128, "search_factor": 4.0,
+    }
+
+
+# --size presets. EXOT-S is the bundled demo model (0.05 GMAC per exit-aware frame); M and L are
+# wider and deeper in backbone and transformer, L staying below ~1 GMAC per exit-aware frame
+# (real time on the robot's 2 cores). README "Generator and training now" has their trade-off.
+SIZES = {
+    "s": exot_config([1, 1, 1], 16, 64, 4, 256, 2, 1, 64),
+    "m": exot_config([2, 2, 2], 24, 96, 4, 384, 3, 1, 96),
+    "l": exot_config([2, 3, 3], 32, 128, 8, 512, 4, 2, 128),
 }
+CROPS = SIZES["s"]  # template and search crops, the same for every size
 CENTER_JITTER, SCALE_JITTER = 2.5, 0.25  # search crop jitter (STARK's, scaled to factor 4)
 SEQ_FRAMES = 60
 # The exit decision's moving average is short, because a plate leaves the hand camera's view for
@@ -166,8 +182,8 @@ class Pool:
             t0 = int(rng.choice(good))
             # the dynamic template: another well-visible frame of the sequence
             t1 = int(rng.choice(good))
-            z0 = sample_target(s["frames"][t0], s["boxes"][t0], EXOT_S["template_factor"], EXOT_S["template_size"])
-            z1 = sample_target(s["frames"][t1], s["boxes"][t1], EXOT_S["template_factor"], EXOT_S["template_size"])
+            z0 = sample_target(s["frames"][t0], s["boxes"][t0], CROPS["template_factor"], CROPS["template_size"])
+            z1 = sample_target(s["frames"][t1], s["boxes"][t1], CROPS["template_factor"], CROPS["template_size"])
             if positive:
                 cand = np.nonzero(s["vis"] > 0.3)[0]
                 t = int(rng.choice(cand))
@@ -199,8 +215,8 @@ class Pool:
                         continue
                     box = (x, y, w, h)
             crop_box = jitter_box(rng, box)
-            x = sample_target(im, crop_box, EXOT_S["search_factor"], EXOT_S["search_size"])
-            target = box_in_crop(box, x[2], EXOT_S["search_size"])
+            x = sample_target(im, crop_box, CROPS["search_factor"], CROPS["search_size"])
+            target = box_in_crop(box, x[2], CROPS["search_size"])
             return z0, z1, x, target, s["cls"], positive
         raise RuntimeError("train_demo: no usable sequence in the pool")
 
@@ -260,11 +276,12 @@ def lr_at(step, total, base, warmup=40):
 
 def export(a, ckpt, logf):
     """Converts the checkpoint; with --exot, calibrates epsilon and phi and converts again."""
-    exot_path = os.path.join(a.out, "exot-s.exot")
+    exot_path = os.path.join(a.out, "exot-%s.exot" % a.size)
+    cfg = SIZES[a.size]
     conv = [sys.executable, os.path.join(HERE, "convert_weights.py"), ckpt, "-o", exot_path, "--quiet",
-            "--num-heads", str(EXOT_S["num_heads"]), "--template-size", str(EXOT_S["template_size"]),
-            "--template-factor", str(EXOT_S["template_factor"]), "--search-size", str(EXOT_S["search_size"]),
-            "--search-factor", str(EXOT_S["search_factor"]), "--exit-hold", "1"]
+            "--num-heads", str(cfg["num_heads"]), "--template-size", str(cfg["template_size"]),
+            "--template-factor", str(cfg["template_factor"]), "--search-size", str(cfg["search_size"]),
+            "--search-factor", str(cfg["search_factor"]), "--exit-hold", "1"]
     subprocess.run(conv, check=True)
     if not a.exot:
         return {}
@@ -316,6 +333,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", required=True, help="output folder (checkpoint, .exot, log)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--size", choices=sorted(SIZES), default="s", help="network size preset (SIZES): s is EXOT-S, "
+                    "the bundled demo model; m and l are wider and deeper")
     ap.add_argument("--sequences", type=int, default=120)
     ap.add_argument("--steps1", type=int, default=1100, help="box-stage steps")
     ap.add_argument("--steps2", type=int, default=500, help="head-stage steps")
@@ -344,8 +363,10 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     logf = open(os.path.join(a.out, "train_log.txt"), "w")
     cfg = dict(exot_arch.DEFAULT_CONFIG)
-    cfg.update(EXOT_S)
-    log("EXOT-S config: " + json.dumps(EXOT_S), logf)
+    size_cfg = SIZES[a.size]
+    cfg.update(size_cfg)
+    name = "EXOT-" + a.size.upper()
+    log(name + " config: " + json.dumps(size_cfg), logf)
 
     # --- stage 0: data
     t0 = time.time()
@@ -391,7 +412,7 @@ def main():
         sd = {n: torch.from_numpy(np.frombuffer(raw, np.dtype(dt)).reshape(shape).copy()) for n, dt, shape, raw in tensors}
         missing, unexpected = model.load_state_dict(sd, strict=False)
         if unexpected or [k for k in missing if not k.endswith("num_batches_tracked")]:
-            raise SystemExit("train_demo: %s does not fit EXOT-S (missing %s, unexpected %s)" % (a.init_exot, missing, unexpected))
+            raise SystemExit("train_demo: %s does not fit %s (missing %s, unexpected %s)" % (a.init_exot, name, missing, unexpected))
         steps1, ema = 0, np.full(4, float("nan"))
         log("stage 1 skipped: trunk and heads from %s" % a.init_exot, logf)
     for step in range(steps1):
@@ -456,9 +477,9 @@ def main():
               "seconds": time.time() - t2}
 
     # --- stage 3: export
-    ckpt = os.path.join(a.out, "exot-s.pth.tar")
+    ckpt = os.path.join(a.out, "exot-%s.pth.tar" % a.size)
     torch.save({"net": model.export_state_dict(), "classes": demo_scenes.CLASSES}, ckpt)
-    summary = {"config": EXOT_S, "parameters": n_params, "stage1": stage1, "stage2": stage2,
+    summary = {"config": size_cfg, "parameters": n_params, "stage1": stage1, "stage2": stage2,
                "data_seconds": t1 - t0}
     summary.update(export(a, ckpt, logf))
     total = time.time() - t_start
@@ -467,7 +488,7 @@ def main():
         json.dump(summary, f, indent=1)
     log("done in %.1f min: box loss %.4f (IoU %.3f), head loss %.4f (conf acc %.3f, class acc %.3f); wrote %s"
         % (total / 60, stage1["loss"], stage1["iou"], stage2["loss"], stage2["conf_acc"], stage2["class_acc"],
-           os.path.join(a.out, "exot-s.exot")), logf)
+           os.path.join(a.out, "exot-%s.exot" % a.size)), logf)
 
 
 if __name__ == "__main__":
