@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # tools/train_demo.py end to end at toy size (a few sequences and steps): data, both training
-# stages, export and conversion; the engine must load the result and track with it.
+# stages, export and conversion (the default size, and --size m); the engine must load the result
+# and track with it.
 # Usage: train_demo_smoke.sh SOURCE_DIR OUT_DIR EXOT_BIN
 set -euo pipefail
 src=$1; out=$2; exot=$3
@@ -23,4 +24,14 @@ grep -q "stage 1 skipped: loaded .* (after 3 steps)" "$out/from_stage1.log" \
 grep -q "stage 1 skipped: trunk and heads from" "$out/init_exot.log" \
   || { echo "--init-exot did not load the model file" >&2; exit 1; }
 "$exot" info "$out/init_exot/exot-s.exot" | grep -q "exot-st (backbone" || { echo "exot info did not read the model trained from --init-exot" >&2; exit 1; }
+# a larger --size preset: the engine takes its shape from the file's config alone
+"$py" "$src/tools/train_demo.py" --out "$out/size_m" --size m --sequences 4 --steps1 3 --steps2 3 --batch 4 \
+  > "$out/size_m.log"
+"$exot" info "$out/size_m/exot-m.exot" | grep -q "blocks 2,2,2, width 24" \
+  || { echo "exot info did not read the --size m model's backbone" >&2; exit 1; }
+"$exot" info "$out/size_m/exot-m.exot" | grep -q "hidden 96, 4 heads, ffn 384, 3 encoder + 1 decoder layers" \
+  || { echo "exot info did not read the --size m model's transformer" >&2; exit 1; }
+"$exot" track --weights "$out/size_m/exot-m.exot" --frames "$src/data/demo/belt-01-yellow_bowl" --max-frames 5 \
+  --out "$out/size_m/results.tsv" --quiet
+test "$(wc -l < "$out/size_m/results.tsv")" -eq 6 || { echo "expected a header and 5 rows from the --size m model" >&2; exit 1; }
 echo "train_demo smoke run ok"
