@@ -351,6 +351,13 @@ def main():
                     "learning rate falling linearly from where the --steps1 schedule left it (for a run stopped early)")
     a = ap.parse_args()
     if a.from_checkpoint:
+        # the heads count is not in the tensors: the checkpoint must be of the --size given
+        sd = torch.load(a.from_checkpoint)["net"]
+        want = SIZES[a.size]
+        got = (int(sd["backbone.0.body.conv1.weight"].shape[0]), int(sd["bottleneck.weight"].shape[0]))
+        if got != (want["backbone_width"], want["hidden_dim"]):
+            raise SystemExit("train_demo: %s has backbone width %d, hidden %d; --size %s is width %d, hidden %d"
+                             % (a.from_checkpoint, *got, a.size, want["backbone_width"], want["hidden_dim"]))
         os.makedirs(a.out, exist_ok=True)
         with open(os.path.join(a.out, "export_log.txt"), "w") as logf:
             export(a, a.from_checkpoint, logf)

@@ -34,4 +34,11 @@ grep -q "stage 1 skipped: trunk and heads from" "$out/init_exot.log" \
 "$exot" track --weights "$out/size_m/exot-m.exot" --frames "$src/data/demo/belt-01-yellow_bowl" --max-frames 5 \
   --out "$out/size_m/results.tsv" --quiet
 test "$(wc -l < "$out/size_m/results.tsv")" -eq 6 || { echo "expected a header and 5 rows from the --size m model" >&2; exit 1; }
+# its checkpoint exported as another size (whose heads count the tensors do not tell) is refused
+if "$py" "$src/tools/train_demo.py" --out "$out/size_m_as_s" --from-checkpoint "$out/size_m/exot-m.pth.tar" \
+    2> "$out/size_m_as_s.err"; then
+  echo "--from-checkpoint accepted an m checkpoint as --size s" >&2; exit 1
+fi
+grep -q "has backbone width 24, hidden 96; --size s is width 16, hidden 64" "$out/size_m_as_s.err" \
+  || { echo "--from-checkpoint with the wrong --size did not say why it stopped" >&2; exit 1; }
 echo "train_demo smoke run ok"
