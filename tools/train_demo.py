@@ -302,15 +302,15 @@ def export(a, ckpt, logf):
             raise SystemExit("train_demo: exot calibrate failed")
         kv, fpr = {}, 1.0
         for line in open(opts):
-            if "moving average at phi" in line:
-                fpr = float(line.rsplit("FPR", 1)[1])
+            if "exit flag at phi" in line:   # "...; exit flag at phi, pooled over frames: TPR t, FPR f (target ...)"
+                fpr = float(line.rsplit("FPR", 1)[1].split()[0])
             elif "=" in line and not line.lstrip().startswith("#"):
                 k, v = [x.strip() for x in line.split("=", 1)]
                 kv[k] = v
         return kv, fpr
 
-    # The exit window: the one whose moving average at phi (95% of visible frames kept) lets the
-    # fewest absent frames through, i.e. flags absences soonest without false exits in view.
+    # The exit window: the one whose exit flag at phi (95% of visible frames kept, pooled) lets
+    # the fewest absent frames through, i.e. flags absences soonest without false exits in view.
     # Then two passes: the hold compares with the threshold being chosen, so the first pass
     # tracks without it and the second with the first pass's threshold in the file.
     scores = {}
