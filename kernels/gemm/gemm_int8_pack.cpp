@@ -7,7 +7,6 @@
 #include <cstring>
 #include <memory>
 #include <stdexcept>
-#include <vector>
 
 #include "engine/thread_pool.h"
 #include "kernels/gemm/gemm_bf16.h"
@@ -70,26 +69,35 @@ void quantize_row_plain(const float* s, int64_t K, uint8_t* d, float* scale, int
 }  // namespace
 
 Int8Code int8_tensor_code(const float* x, int64_t n) {
-    // Chunks reduced in parallel (min and max are exact, so the split changes nothing).
-    constexpr int64_t kChunk = 1 << 16;
-    const int64_t chunks = (n + kChunk - 1) / kChunk;
-    std::vector<float> lo(static_cast<size_t>(chunks), 0.f), hi(lo.size(), 0.f);
-    std::vector<char> bad(lo.size(), 0);
+    // At most kChunks ranges, reduced in parallel (min and max are exact, so the split changes
+    // nothing); on the stack, as this runs once per convolution per frame.
+    constexpr int64_t kChunks = 64, kMinChunk = 1 << 15;
+    const int64_t chunk = std::max(kMinChunk, (n + kChunks - 1) / kChunks);
+    const int64_t chunks = (n + chunk - 1) / chunk;
+    float lo[kChunks], hi[kChunks];
+    bool finite[kChunks];
+    const bool simd = active_isa() != Isa::Scalar;
     current_pool().parallel_for(chunks, [&](int64_t c, int) {
+        const float* s = x + c * chunk;
+        const int64_t m = std::min(n - c * chunk, chunk);
         float l = 0.f, h = 0.f;
-        bool finite = true;
-        for (int64_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i) {
-            finite &= std::isfinite(x[i]);
-            l = std::min(l, x[i]);
-            h = std::max(h, x[i]);
+        bool ok = true;
+        if (simd) {
+            ok = gemm_detail::int8_range_avx2(s, m, &l, &h);
+        } else {
+            for (int64_t i = 0; i < m; ++i) {
+                ok &= std::isfinite(s[i]);
+                l = std::min(l, s[i]);
+                h = std::max(h, s[i]);
+            }
         }
-        lo[static_cast<size_t>(c)] = l;
-        hi[static_cast<size_t>(c)] = h;
-        bad[static_cast<size_t>(c)] = !finite;
+        lo[c] = l;
+        hi[c] = h;
+        finite[c] = ok;
     });
     float l = 0.f, h = 0.f;
-    for (size_t c = 0; c < lo.size(); ++c) {
-        if (bad[c]) return Int8Code{std::nanf(""), 0.f, 0};
+    for (int64_t c = 0; c < chunks; ++c) {
+        if (!finite[c]) return Int8Code{std::nanf(""), 0.f, 0};
         l = std::min(l, lo[c]);
         h = std::max(h, hi[c]);
     }

@@ -91,8 +91,7 @@ TEST_CASE("int8 convolutions equal the reference within the quantisation error, 
                 }
                 INFO(isa_name(level) << " threads " << threads << " " << s.cin << "->" << s.cout << " " << s.kh << "x"
                                      << s.kw << "/" << s.stride << ": worst channel rel. L2 " << worst);
-                // One code for the whole input (the tap path) costs resolution on signed inputs.
-                CHECK(worst < (level == Isa::Avx2 ? 0.03 : 0.015) * (int8_tap_path(s) && !c.relu_input ? 2 : 1));
+                CHECK(worst < (level == Isa::Avx2 ? 0.03 : 0.015));
                 CHECK(worst > 1e-5);   // quantised at all
             }
         }

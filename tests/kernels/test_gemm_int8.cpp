@@ -332,3 +332,44 @@ TEST_CASE("int8 gemm: K = 0, M = 0, convert_to_int8 and bad arguments") {
     DirectConvA a;
     CHECK_THROWS_AS(gemm_packed_direct_conv(a, m, C.data(), 8), std::invalid_argument);
 }
+
+// One code for a tensor (the int8 tap path's input): the range over all values, at every ISA
+// limit and thread count, on sizes across the SIMD steps and the parallel chunks; the codes
+// the same bytes as a plain loop; non-finite tensors a NaN scale, all-zero ones scale 0.
+TEST_CASE("int8_tensor_code and int8_quantize_with: the rule of int8_quantize_rows over a whole tensor") {
+    RestoreRuntime restore;
+    std::vector<Isa> limits{Isa::Scalar};
+    if (isa_supported(Isa::Avx2)) limits.push_back(Isa::Avx2);
+    if (isa_supported(Isa::Avx512)) limits.push_back(Isa::Avx512);
+    for (Isa limit : limits) {
+        REQUIRE(set_isa_limit(limit));
+        for (int threads : {1, 2}) {
+            set_num_threads(threads);
+            for (int64_t n : {int64_t(1), int64_t(15), int64_t(37), int64_t(32768), int64_t(32769), int64_t(300001)}) {
+                std::vector<float> x = random_vec(size_t(n), 21u + uint32_t(n), -0.7f, 2.f);
+                x[size_t(n / 2)] = 3.5f;   // the maximum in the middle of a chunk
+                float lo = 0.f, hi = 0.f;
+                for (float v : x) lo = std::min(lo, v), hi = std::max(hi, v);
+                const Int8Code c = int8_tensor_code(x.data(), n);
+                INFO(isa_name(limit) << " threads " << threads << " n " << n);
+                CHECK(c.scale == (hi - lo) / 255.f);
+                CHECK(c.inv == 255.f / (hi - lo));
+                CHECK(c.zero == int32_t(std::nearbyint(-lo * (255.f / (hi - lo)))));
+                std::vector<uint8_t> got(static_cast<size_t>(n));
+                int8_quantize_with(c, x.data(), n, got.data());
+                bool same = true;
+                for (int64_t k = 0; k < n; ++k) {
+                    const int q = int(std::nearbyint(x[size_t(k)] * c.inv)) + c.zero;
+                    same &= got[size_t(k)] == uint8_t(std::min(255, std::max(0, q)));
+                }
+                CHECK(same);
+                x[size_t(n - 1)] = std::numeric_limits<float>::infinity();
+                CHECK(std::isnan(int8_tensor_code(x.data(), n).scale));
+                std::fill(x.begin(), x.end(), 0.f);
+                const Int8Code z = int8_tensor_code(x.data(), n);
+                CHECK(z.scale == 0.f);
+                CHECK(z.zero == 0);
+            }
+        }
+    }
+}

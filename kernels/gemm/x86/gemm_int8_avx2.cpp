@@ -46,53 +46,62 @@ void int8_quantize_with_avx2(float inv, int32_t zero, const float* src, int64_t 
     }
 }
 
-// The bytes of int8_quantize_rows' plain loop: x * (255 / (hi - lo)) rounded to nearest even
-// (vcvtps2dq under the default rounding), + the zero point, clamped to 0..255.
+// [min(0, min x), max(0, max x)] of n floats, 16 a step in two independent chains (one chain
+// waited on vminps' latency; min and max are exact, so the split changes no value); false when
+// a value is inf or NaN.
+bool int8_range_avx2(const float* s, int64_t n, float* lo_out, float* hi_out) {
+    const __m256 sign = _mm256_set1_ps(-0.f);
+    const __m256 inf = _mm256_set1_ps(INFINITY);
+    __m256 vlo = _mm256_setzero_ps(), vhi = _mm256_setzero_ps(), bad = _mm256_setzero_ps();
+    __m256 vlo2 = vlo, vhi2 = vhi, bad2 = bad;
+    int64_t k = 0;
+    for (; k + 16 <= n; k += 16) {
+        const __m256 x = _mm256_loadu_ps(s + k), y = _mm256_loadu_ps(s + k + 8);
+        bad = _mm256_or_ps(bad, _mm256_cmp_ps(_mm256_andnot_ps(sign, x), inf, _CMP_NLT_UQ));   // inf or NaN
+        bad2 = _mm256_or_ps(bad2, _mm256_cmp_ps(_mm256_andnot_ps(sign, y), inf, _CMP_NLT_UQ));
+        vlo = _mm256_min_ps(vlo, x);
+        vhi = _mm256_max_ps(vhi, x);
+        vlo2 = _mm256_min_ps(vlo2, y);
+        vhi2 = _mm256_max_ps(vhi2, y);
+    }
+    vlo = _mm256_min_ps(vlo, vlo2);
+    vhi = _mm256_max_ps(vhi, vhi2);
+    bad = _mm256_or_ps(bad, bad2);
+    for (; k + 8 <= n; k += 8) {
+        const __m256 x = _mm256_loadu_ps(s + k);
+        bad = _mm256_or_ps(bad, _mm256_cmp_ps(_mm256_andnot_ps(sign, x), inf, _CMP_NLT_UQ));
+        vlo = _mm256_min_ps(vlo, x);
+        vhi = _mm256_max_ps(vhi, x);
+    }
+    alignas(32) float los[8], his[8];
+    _mm256_store_ps(los, vlo);
+    _mm256_store_ps(his, vhi);
+    float lo = 0.f, hi = 0.f;
+    for (int i = 0; i < 8; ++i) {
+        lo = lo < los[i] ? lo : los[i];
+        hi = hi > his[i] ? hi : his[i];
+    }
+    bool finite = _mm256_movemask_ps(bad) == 0;
+    for (; k < n; ++k) {
+        if (!(std::fabs(s[k]) < INFINITY)) finite = false;
+        lo = lo < s[k] ? lo : s[k];
+        hi = hi > s[k] ? hi : s[k];
+    }
+    *lo_out = lo;
+    *hi_out = hi;
+    return finite;
+}
+
+// The bytes of int8_quantize_rows' plain loop: per row its range (int8_range_avx2), then the
+// codes (int8_quantize_with_avx2), K padded with the zero point.
 void int8_quantize_rows_avx2(const float* src, int64_t lds, int64_t rows, int64_t K, uint8_t* dst, int64_t ldd,
                              float* scales, int32_t* zeros) {
     const int64_t padded = (K + 3) / 4 * 4;
-    const __m256 sign = _mm256_set1_ps(-0.f);
-    const __m256 inf = _mm256_set1_ps(INFINITY);
     for (int64_t r = 0; r < rows; ++r) {
         const float* s = src + r * lds;
         uint8_t* d = dst + r * ldd;
-        __m256 vlo = _mm256_setzero_ps(), vhi = _mm256_setzero_ps(), bad = _mm256_setzero_ps();
-        int64_t k = 0;
-        // Two independent chains for 16 floats a step (one chain waited on vminps' latency);
-        // min and max are exact, so the split changes no byte.
-        __m256 vlo2 = vlo, vhi2 = vhi, bad2 = bad;
-        for (; k + 16 <= K; k += 16) {
-            const __m256 x = _mm256_loadu_ps(s + k), y = _mm256_loadu_ps(s + k + 8);
-            bad = _mm256_or_ps(bad, _mm256_cmp_ps(_mm256_andnot_ps(sign, x), inf, _CMP_NLT_UQ));   // inf or NaN
-            bad2 = _mm256_or_ps(bad2, _mm256_cmp_ps(_mm256_andnot_ps(sign, y), inf, _CMP_NLT_UQ));
-            vlo = _mm256_min_ps(vlo, x);
-            vhi = _mm256_max_ps(vhi, x);
-            vlo2 = _mm256_min_ps(vlo2, y);
-            vhi2 = _mm256_max_ps(vhi2, y);
-        }
-        vlo = _mm256_min_ps(vlo, vlo2);
-        vhi = _mm256_max_ps(vhi, vhi2);
-        bad = _mm256_or_ps(bad, bad2);
-        for (; k + 8 <= K; k += 8) {
-            const __m256 x = _mm256_loadu_ps(s + k);
-            bad = _mm256_or_ps(bad, _mm256_cmp_ps(_mm256_andnot_ps(sign, x), inf, _CMP_NLT_UQ));   // inf or NaN
-            vlo = _mm256_min_ps(vlo, x);
-            vhi = _mm256_max_ps(vhi, x);
-        }
-        alignas(32) float los[8], his[8];
-        _mm256_store_ps(los, vlo);
-        _mm256_store_ps(his, vhi);
-        float lo = 0.f, hi = 0.f;
-        for (int i = 0; i < 8; ++i) {
-            lo = lo < los[i] ? lo : los[i];
-            hi = hi > his[i] ? hi : his[i];
-        }
-        bool finite = _mm256_movemask_ps(bad) == 0;
-        for (; k < K; ++k) {
-            if (!(std::fabs(s[k]) < INFINITY)) finite = false;
-            lo = lo < s[k] ? lo : s[k];
-            hi = hi > s[k] ? hi : s[k];
-        }
+        float lo, hi;
+        const bool finite = int8_range_avx2(s, K, &lo, &hi);
         if (!finite || hi == lo) {
             std::memset(d, 0, static_cast<size_t>(padded));
             scales[r] = finite ? 0.f : NAN;
@@ -101,19 +110,8 @@ void int8_quantize_rows_avx2(const float* src, int64_t lds, int64_t rows, int64_
         }
         const float inv = 255.f / (hi - lo);
         const int zp = static_cast<int>(std::nearbyint(-lo * inv));
-        const __m256 vinv = _mm256_set1_ps(inv);
-        const __m256i vz = _mm256_set1_epi32(zp), q0 = _mm256_setzero_si256(), q255 = _mm256_set1_epi32(255);
-        for (k = 0; k + 8 <= K; k += 8) {
-            __m256i q = _mm256_add_epi32(_mm256_cvtps_epi32(_mm256_mul_ps(_mm256_loadu_ps(s + k), vinv)), vz);
-            q = _mm256_min_epi32(_mm256_max_epi32(q, q0), q255);
-            const __m128i w = _mm_packus_epi32(_mm256_castsi256_si128(q), _mm256_extracti128_si256(q, 1));
-            _mm_storel_epi64(reinterpret_cast<__m128i*>(d + k), _mm_packus_epi16(w, w));
-        }
-        for (; k < K; ++k) {
-            const int q = static_cast<int>(std::nearbyint(s[k] * inv)) + zp;
-            d[k] = static_cast<uint8_t>(q < 0 ? 0 : (q > 255 ? 255 : q));
-        }
-        for (; k < padded; ++k) d[k] = static_cast<uint8_t>(zp);
+        int8_quantize_with_avx2(inv, zp, s, K, d);
+        for (int64_t k = K; k < padded; ++k) d[k] = static_cast<uint8_t>(zp);
         scales[r] = (hi - lo) / 255.f;
         zeros[r] = zp;
     }

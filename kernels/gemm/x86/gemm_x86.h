@@ -26,6 +26,8 @@ void int8_quantize_rows_avx512(const float* src, int64_t lds, int64_t rows, int6
 
 // int8_quantize_with (gemm_int8.h) with AVX2: codes with a given reciprocal scale and zero point.
 void int8_quantize_with_avx2(float inv, int32_t zero, const float* src, int64_t n, uint8_t* dst);
+// The range [min(0, min x), max(0, max x)] of n floats with AVX2; false if one is inf or NaN.
+bool int8_range_avx2(const float* src, int64_t n, float* lo, float* hi);
 
 // AVX512_BF16 conversion of rows (see bf16_convert_rows in gemm_bf16.h).
 void bf16_convert_rows_avx512(const float* src, int64_t lds, int64_t rows, int64_t K, uint16_t* dst, int64_t ldd);
