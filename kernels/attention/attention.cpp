@@ -22,17 +22,6 @@ constexpr int64_t kRowPathMaxL = 8;
 // Query rows per tile of the portable body.
 constexpr int kPortableTileRows = 16;
 
-void check_args(int64_t L, int64_t S, int heads, int head_dim, const float* q, int64_t ldq, const float* k,
-                int64_t ldk, const float* v, int64_t ldv, const float* out, int64_t ldo, const char* op) {
-    auto fail = [&](const char* what) { throw std::invalid_argument(std::string(op) + ": " + what); };
-    if (L < 0 || S < 0) fail("L and S must be >= 0");
-    if (heads <= 0 || head_dim <= 0) fail("heads and head_dim must be positive");
-    const int64_t width = int64_t(heads) * head_dim;
-    if (L > 0 && (!q || !out || ldq < width || ldo < width)) fail("q/out missing or their row stride < heads*head_dim");
-    if (L > 0 && S > 0 && (!k || !v || ldk < width || ldv < width))
-        fail("k/v missing or their row stride < heads*head_dim");
-}
-
 // This thread's scratch for one tile or row (pool workers live for the whole program).
 float* thread_scratch(size_t floats) {
     thread_local ScratchBuffer buf;
@@ -128,10 +117,21 @@ void attention_row_portable(const AttentionArgs& a, int head, int64_t row, float
 
 }  // namespace
 
+void attention_check_args(int64_t L, int64_t S, int heads, int head_dim, const float* q, int64_t ldq, const float* k,
+                          int64_t ldk, const float* v, int64_t ldv, const float* out, int64_t ldo, const char* op) {
+    auto fail = [&](const char* what) { throw std::invalid_argument(std::string(op) + ": " + what); };
+    if (L < 0 || S < 0) fail("L and S must be >= 0");
+    if (heads <= 0 || head_dim <= 0) fail("heads and head_dim must be positive");
+    const int64_t width = int64_t(heads) * head_dim;
+    if (L > 0 && (!q || !out || ldq < width || ldo < width)) fail("q/out missing or their row stride < heads*head_dim");
+    if (L > 0 && S > 0 && (!k || !v || ldk < width || ldv < width))
+        fail("k/v missing or their row stride < heads*head_dim");
+}
+
 void attention(int64_t L, int64_t S, int heads, int head_dim, const float* q, int64_t ldq, const float* k,
                int64_t ldk, const float* v, int64_t ldv, const uint8_t* key_padding_mask, float scale, float* out,
                int64_t ldo) {
-    check_args(L, S, heads, head_dim, q, ldq, k, ldk, v, ldv, out, ldo, "attention");
+    attention_check_args(L, S, heads, head_dim, q, ldq, k, ldk, v, ldv, out, ldo, "attention");
     if (L == 0) return;
 
     // The mask as an additive bias row: adding -inf is how PyTorch applies a padding mask.
@@ -207,7 +207,7 @@ void attention(int64_t L, int64_t S, int heads, int head_dim, const float* q, in
 void attention_reference(int64_t L, int64_t S, int heads, int head_dim, const float* q, int64_t ldq,
                          const float* k, int64_t ldk, const float* v, int64_t ldv, const uint8_t* key_padding_mask,
                          float scale, float* out, int64_t ldo) {
-    check_args(L, S, heads, head_dim, q, ldq, k, ldk, v, ldv, out, ldo, "attention_reference");
+    attention_check_args(L, S, heads, head_dim, q, ldq, k, ldk, v, ldv, out, ldo, "attention_reference");
     std::vector<double> score(static_cast<size_t>(S)), acc(static_cast<size_t>(head_dim));
     for (int h = 0; h < heads; ++h) {
         const int64_t c0 = int64_t(h) * head_dim;

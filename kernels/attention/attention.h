@@ -20,6 +20,11 @@ void attention(int64_t L, int64_t S, int heads, int head_dim, const float* q, in
                int64_t ldk, const float* v, int64_t ldv, const uint8_t* key_padding_mask_or_null, float scale,
                float* out, int64_t ldo);
 
+// The argument checks of attention() (std::invalid_argument naming op), shared with
+// attention_int8.
+void attention_check_args(int64_t L, int64_t S, int heads, int head_dim, const float* q, int64_t ldq, const float* k,
+                          int64_t ldk, const float* v, int64_t ldv, const float* out, int64_t ldo, const char* op);
+
 // Naive version with double accumulation, same semantics; for tests.
 void attention_reference(int64_t L, int64_t S, int heads, int head_dim, const float* q, int64_t ldq,
                          const float* k, int64_t ldk, const float* v, int64_t ldv,

@@ -83,6 +83,11 @@ void int8_quantize_with(const Int8Code& code, const float* src, int64_t n, uint8
 
 // B [K, N] (row stride ldb) quantised per column and packed for the current int8_kernel_level().
 PackedMatrix pack_weights_kn_int8(const float* b, int64_t K, int64_t N, int64_t ldb);
+// B[k][n] = b[k * ld_k + n * ld_n], quantised and packed as pack_weights_kn_int8 into p (which
+// keeps its storage when its shape and level already match); a column with a non-finite value
+// gets codes 0 and scale NaN (its products come out NaN). For operands made at run time:
+// attention packs each head's K (ld_k = 1) and V (ld_n = 1) this way once per call.
+void pack_int8_strided(const float* b, int64_t K, int64_t N, int64_t ld_k, int64_t ld_n, PackedInt8& p);
 // w [N, K] (a PyTorch Linear weight), as pack_weights.
 PackedMatrix pack_weights_int8(const float* w, int64_t N, int64_t K, int64_t ldw);
 // Replaces the fp32 panels of m by int8 ones (same matrix; a bf16 matrix is refused).

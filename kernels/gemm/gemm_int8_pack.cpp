@@ -127,32 +127,55 @@ void int8_quantize_rows(const float* src, int64_t lds, int64_t rows, int64_t K, 
     for (int64_t r = 0; r < rows; ++r) quantize_row_plain(src + r * lds, K, dst + r * ldd, scales + r, zeros + r);
 }
 
-PackedMatrix pack_weights_kn_int8(const float* b, int64_t K, int64_t N, int64_t ldb) {
-    if (K < 0 || N < 0) throw std::invalid_argument("pack_weights_kn_int8: negative dimension");
-    if (N > 0 && K > 0 && (b == nullptr || ldb < N)) throw std::invalid_argument("pack_weights_kn_int8: null matrix or ldb < N");
+void pack_int8_strided(const float* b, int64_t K, int64_t N, int64_t ld_k, int64_t ld_n, PackedInt8& p) {
+    if (K < 0 || N < 0) throw std::invalid_argument("pack_int8_strided: negative dimension");
     // 255 * 127 per product: longer sums could overflow the int32 accumulators.
-    if (K > 65536) throw std::invalid_argument("pack_weights_kn_int8: K above 65536 could overflow the int32 sums");
-    auto p = std::make_shared<PackedInt8>(K, N, int8_kernel_level());
-    const int w = p->width;
-    const float qmax = static_cast<float>(p->qmax);
+    if (K > 65536) throw std::invalid_argument("pack_int8_strided: K above 65536 could overflow the int32 sums");
+    const Isa level = int8_kernel_level();
+    if (p.k != K || p.n != N || p.level != level) {
+        p = PackedInt8(K, N, level);
+    } else {
+        std::memset(p.words.get(), 0, static_cast<size_t>(p.num_panels() * p.k_quads * p.width) * sizeof(uint32_t));
+        std::fill(p.scale.begin(), p.scale.end(), 0.f);
+        std::fill(p.sum.begin(), p.sum.end(), 0);
+    }
+    const int w = p.width;
+    const float qmax = static_cast<float>(p.qmax);
     for (int64_t n = 0; n < N; ++n) {
+        const float* src = b + n * ld_n;
         float amax = 0.f;
+        bool finite = true;
         for (int64_t k = 0; k < K; ++k) {
-            const float v = b[k * ldb + n];
-            if (!std::isfinite(v)) throw std::invalid_argument("pack_weights_kn_int8: a weight is not finite");
+            const float v = src[k * ld_k];
+            finite &= std::isfinite(v);
             amax = std::max(amax, std::abs(v));
         }
+        if (!finite) {   // codes 0, scale NaN: the column's products come out NaN, as in fp32
+            p.scale[static_cast<size_t>(n)] = std::nanf("");
+            continue;
+        }
         const float inv = amax > 0.f ? qmax / amax : 0.f;
-        uint32_t* col = p->panel(n / w) + n % w;
+        uint32_t* col = p.panel(n / w) + n % w;
         int32_t sum = 0;
         for (int64_t k = 0; k < K; ++k) {
-            const int q = static_cast<int>(std::min(qmax, std::max(-qmax, std::nearbyint(b[k * ldb + n] * inv))));
+            const int q = static_cast<int>(std::min(qmax, std::max(-qmax, std::nearbyint(src[k * ld_k] * inv))));
             sum += q;
             col[(k / 4) * w] |= static_cast<uint32_t>(static_cast<uint8_t>(static_cast<int8_t>(q))) << (8 * (k % 4));
         }
-        p->scale[static_cast<size_t>(n)] = amax / qmax;
-        p->sum[static_cast<size_t>(n)] = sum;
+        p.scale[static_cast<size_t>(n)] = amax / qmax;
+        p.sum[static_cast<size_t>(n)] = sum;
     }
+}
+
+PackedMatrix pack_weights_kn_int8(const float* b, int64_t K, int64_t N, int64_t ldb) {
+    if (K < 0 || N < 0) throw std::invalid_argument("pack_weights_kn_int8: negative dimension");
+    if (N > 0 && K > 0 && (b == nullptr || ldb < N)) throw std::invalid_argument("pack_weights_kn_int8: null matrix or ldb < N");
+    if (K > 65536) throw std::invalid_argument("pack_weights_kn_int8: K above 65536 could overflow the int32 sums");
+    for (int64_t k = 0; k < K; ++k)
+        for (int64_t n = 0; n < N; ++n)
+            if (!std::isfinite(b[k * ldb + n])) throw std::invalid_argument("pack_weights_kn_int8: a weight is not finite");
+    auto p = std::make_shared<PackedInt8>(K, N, int8_kernel_level());
+    pack_int8_strided(b, K, N, ldb, 1, *p);
     PackedMatrix m(K, N, Isa::Scalar);   // a shell: set_int8 releases its fp32 storage
     m.set_int8(std::move(p));
     return m;

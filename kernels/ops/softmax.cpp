@@ -27,7 +27,19 @@ void softmax_rows_portable(int64_t rows, int64_t n, const float* x, float* out) 
     }
 }
 
+void softmax_rows_at(Isa isa, int64_t rows, int64_t n, const float* x, float* out) {
+    if (isa == Isa::Avx512) return x86::avx512::softmax_rows(rows, n, x, out);
+    if (isa == Isa::Avx2) return x86::avx2::softmax_rows(rows, n, x, out);
+    softmax_rows_portable(rows, n, x, out);
+}
+
 }  // namespace
+
+void softmax_rows_serial(int64_t rows, int64_t n, const float* x, float* out) {
+    if (rows < 0 || n < 0) throw std::invalid_argument("softmax_rows_serial: negative shape");
+    if (rows == 0 || n == 0) return;
+    softmax_rows_at(active_isa(), rows, n, x, out);
+}
 
 void softmax_rows(int64_t rows, int64_t n, const float* x, float* out) {
     if (rows < 0 || n < 0) throw std::invalid_argument("softmax_rows: negative shape");
@@ -35,9 +47,7 @@ void softmax_rows(int64_t rows, int64_t n, const float* x, float* out) {
     const Isa isa = active_isa();
     auto body = [&](int64_t r0, int64_t r1) {
         const int64_t off = r0 * n;
-        if (isa == Isa::Avx512) return x86::avx512::softmax_rows(r1 - r0, n, x + off, out + off);
-        if (isa == Isa::Avx2) return x86::avx2::softmax_rows(r1 - r0, n, x + off, out + off);
-        softmax_rows_portable(r1 - r0, n, x + off, out + off);
+        softmax_rows_at(isa, r1 - r0, n, x + off, out + off);
     };
     constexpr int64_t kMinChunk = 1 << 14;   // floats per task worth a thread
     if (rows * n < 2 * kMinChunk) return body(0, rows);

@@ -24,10 +24,18 @@ std::shared_ptr<const ExotWeights> ExotWeights::load(std::shared_ptr<const Weigh
     w->transformer = load_transformer(*file, w->cfg, w->store);
     w->corner = load_corner_head(*file, w->cfg, w->store);
     w->confidence = load_confidence_head(*file, w->cfg, w->store);
-    // int8: everything loaded so far; the OOD head is added after and stays fp32 (with int8
-    // weights its scores moved the demo model's exit AUROC by 3 points).
-    if (precision == Precision::INT8) convert_to_int8(w->store);
-    if (w->cfg.ood_head) w->ood = load_ood_head(*file, w->cfg, w->store);
+    // int8: everything loaded so far, and the attention products. The OOD head is added after:
+    // only its two convolutions become int8. Its linear layers stay fp32 (the whole head in int8
+    // put the fixture's perturbed score 2.35% from fp32, over the 2% bound; the convolutions
+    // alone 1.52%), and so does its input gradient (its own fp32 weights).
+    if (precision == Precision::INT8) {
+        convert_to_int8(w->store);
+        w->transformer.int8_attention = true;
+    }
+    if (w->cfg.ood_head) {
+        w->ood = load_ood_head(*file, w->cfg, w->store);
+        if (precision == Precision::INT8) convert_ood_head_convs_to_int8(w->ood);
+    }
     w->precision = precision;
     if (const int m = precision_winograd_tile(precision)) use_winograd(w->store, m);
     if (precision_is_bf16(precision)) convert_to_bf16(w->store);

@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "kernels/conv/conv2d_int8.h"
+#include "kernels/gemm/gemm_int8.h"
 #include "kernels/ops/elementwise.h"
 #include "kernels/ops/pooling.h"
 #include "tracker/model/param_spec.h"
@@ -106,6 +108,14 @@ OodHeadWeights load_ood_head(const WeightsFile& f, const ExotConfig& cfg, LayerS
         p.g_bn_shift = gbn.shift[0];
     }
     return make_ood_head_weights(std::move(p), st);
+}
+
+void convert_ood_head_convs_to_int8(OodHeadWeights& w) {
+    // 7-bit weights (the AVX2 level) put the fixture's scores 3.9% from fp32 with these in int8:
+    // that level keeps them fp32.
+    if (int8_weight_qmax(int8_kernel_level()) < 127) return;
+    if (w.conv1) convert_to_int8(*w.conv1);
+    if (w.conv2) convert_to_int8(*w.conv2);
 }
 
 OodHead::OodHead(const OodHeadWeights& w, const GemmKernelSet& k) : w_(w) {

@@ -22,8 +22,8 @@ namespace exot {
 class WeightsFile;
 
 struct OodHeadWeights {
-    const Conv2dLayer* conv1 = nullptr;   // stride 2, BN folded
-    const Conv2dLayer* conv2 = nullptr;   // BN folded
+    Conv2dLayer* conv1 = nullptr;   // stride 2, BN folded (in the LayerStore)
+    Conv2dLayer* conv2 = nullptr;   // BN folded
     FoldedBatchNorm bn1, bn2;             // kept for the backward (scales of the folded convs)
     const float* conv1_oihw = nullptr;    // raw weights, for the transposed convolutions
     const float* conv2_oihw = nullptr;
@@ -70,6 +70,10 @@ struct OodHeadParams {
 // Folds the batch norms into the convolutions and packs every matrix into `store`.
 OodHeadWeights make_ood_head_weights(OodHeadParams p, LayerStore& store);
 OodHeadWeights load_ood_head(const WeightsFile& f, const ExotConfig& cfg, LayerStore& store);
+// Precision int8: the head's two convolutions (reduce) to int8 weights, nothing else; the input
+// gradient keeps its own fp32 weights. A head without reduce is left as it is, and so is every
+// head at a kernel level with 7-bit weights (AVX2).
+void convert_ood_head_convs_to_int8(OodHeadWeights& w);
 
 // The head's forward as its own graph: x is copied into the graph's input buffer, so the
 // same graph runs on the feature and on its perturbed copy.

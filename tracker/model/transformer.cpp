@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "kernels/attention/attention.h"
+#include "kernels/attention/attention_int8.h"
 #include "kernels/ops/elementwise.h"
 #include "tracker/model/graph_ops.h"
 #include "weights_format/weights_file.h"
@@ -59,8 +60,9 @@ ValueId add_attention(Graph& g, const std::string& name, const Transformer& t, i
     std::vector<ValueId> in{q};
     if (k != q) in.push_back(k);
     if (v != q && v != k) in.push_back(v);
+    const auto run = t.int8_attention ? attention_int8 : attention;
     g.add_node(name, "attention", in, {out}, 2.0 * L * S * d, [=] {
-        attention(L, S, heads, hd, gp->data(q) + q_col, ldq, gp->data(k) + k_col, ldk, gp->data(v) + v_col, ldv, mask,
+        run(L, S, heads, hd, gp->data(q) + q_col, ldq, gp->data(k) + k_col, ldk, gp->data(v) + v_col, ldv, mask,
                   scale, gp->data(out), d);
     });
     return out;

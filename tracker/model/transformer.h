@@ -63,6 +63,8 @@ struct Transformer {
     const float* memory_values_bias = nullptr;
     const float* query_embed = nullptr;           // [queries, d]
     NormWeights decoder_norm;
+    // Precision int8: the attention products run on the int8 GEMM (kernels/attention/attention_int8.h).
+    bool int8_attention = false;
 };
 
 Transformer load_transformer(const WeightsFile& f, const ExotConfig& cfg, LayerStore& store);
