@@ -16,9 +16,11 @@ namespace {
 
 // Below this many query rows the fp32 kernel runs (see the header).
 constexpr int64_t kMinInt8Rows = 8;
-// Query rows per task: its scores (kTileRows x S fp32, 135 KB at S = 528) stay in L2 between
-// the two products.
-constexpr int64_t kTileRows = 64;
+// Query rows per task (4 tiles of the AVX-512 kernel; measured against 32, 48, 64 and 128): its
+// scores (kTileRows x S fp32, 118 KB at S = 528) stay in L2 between the two products.
+constexpr int64_t kTileRows = 56;
+// The code of softmax numerators in [0, 1]: x = code / 255.
+constexpr Int8Code kUnitCode{1.0f / 255.0f, 255.0f, 0};
 
 // The per-head coded K and V of one call, kept between calls so that their storage is reused.
 struct CodedHeads {
@@ -80,17 +82,31 @@ void attention_int8(int64_t L, int64_t S, int heads, int head_dim, const float* 
     GemmEpilogue score_ep;
     if (key_padding_mask) score_ep.bias = bias.data();
     const int64_t tiles = (L + kTileRows - 1) / kTileRows;
+    const int64_t code_words = int8_coded_row_words(S), padded_S = (S + 3) / 4 * 4;
     pool.parallel_for(int64_t(heads) * tiles, [&](int64_t t, int) {
         const int64_t h = t / tiles, row0 = (t % tiles) * kTileRows;
         const int64_t rows = std::min(kTileRows, L - row0);
-        thread_local ScratchBuffer scores_buf;
+        thread_local ScratchBuffer scores_buf, codes_buf, scales_buf, zeros_buf, sums_buf;
         float* scores = scores_buf.get<float>(static_cast<size_t>(kTileRows * S));
+        uint8_t* codes = codes_buf.get<uint8_t>(static_cast<size_t>(kTileRows * code_words * 4));
+        float* row_scales = scales_buf.get<float>(static_cast<size_t>(kTileRows));
+        int32_t* row_zeros = zeros_buf.get<int32_t>(static_cast<size_t>(kTileRows));
+        float* sums = sums_buf.get<float>(static_cast<size_t>(kTileRows));
         // The task reads its block of q before it writes the same block of out (out may be q).
         gemm_int8_packed(rows, q + row0 * ldq + h * hd, ldq, coded.keys[static_cast<size_t>(h)], scores, S, score_ep,
                          false);
-        softmax_rows_serial(rows, S, scores, scores);
-        gemm_int8_packed(rows, scores, S, coded.values[static_cast<size_t>(h)], out + row0 * ldo + h * hd, ldo,
-                         GemmEpilogue{}, false);
+        // The weights' numerators e = exp(score - max) lie in (0, 1] with 1 the row's largest:
+        // code = round(255 e) with zero point 0, and 1 / sum folded into the row's scale.
+        softmax_numerators_serial(rows, S, scores, scores, sums);
+        for (int64_t r = 0; r < rows; ++r) {
+            uint8_t* row = codes + r * code_words * 4;
+            int8_quantize_with(kUnitCode, scores + r * S, S, row);
+            std::fill(row + S, row + padded_S, uint8_t{0});
+            row_scales[r] = 1.0f / (255.0f * sums[r]);
+            row_zeros[r] = 0;
+        }
+        gemm_int8_packed_coded(rows, codes, code_words, row_scales, row_zeros, coded.values[static_cast<size_t>(h)],
+                               out + row0 * ldo + h * hd, ldo, GemmEpilogue{}, false);
     });
 }
 
@@ -102,10 +118,9 @@ void attention_int8_reference(int64_t L, int64_t S, int heads, int head_dim, con
     if (L == 0) return;
     if (!mask_bias(S, key_padding_mask, bias)) return zero_rows(L, int64_t(heads) * head_dim, out, ldo);
     const int64_t hd = head_dim;
-    const int64_t qpad = (hd + 3) / 4 * 4, ppad = (S + 3) / 4 * 4;
-    std::vector<uint8_t> qc(static_cast<size_t>(qpad)), pc(static_cast<size_t>(ppad));
+    const int64_t qpad = (hd + 3) / 4 * 4;
+    std::vector<uint8_t> qc(static_cast<size_t>(qpad)), pc(static_cast<size_t>(S));
     std::vector<double> score(static_cast<size_t>(S));
-    std::vector<float> p(static_cast<size_t>(S));
     for (int h = 0; h < heads; ++h) {
         PackedInt8 kp(0, 0, Isa::Scalar), vp(0, 0, Isa::Scalar);
         pack_int8_strided(k + h * hd, hd, S, 1, ldk, kp);
@@ -124,16 +139,16 @@ void attention_int8_reference(int64_t L, int64_t S, int heads, int head_dim, con
                 m = std::max(m, score[size_t(s)]);
             }
             double sum = 0.0;
-            for (int64_t s = 0; s < S; ++s) sum += std::exp(score[size_t(s)] - m);
-            for (int64_t s = 0; s < S; ++s) p[size_t(s)] = float(std::exp(score[size_t(s)] - m) / sum);
-            float sp = 0.f;
-            int32_t zp = 0;
-            int8_quantize_rows(p.data(), S, 1, S, pc.data(), ppad, &sp, &zp);
+            for (int64_t s = 0; s < S; ++s) {
+                const float e = float(std::exp(score[size_t(s)] - m));
+                sum += e;
+                pc[size_t(s)] = uint8_t(std::min(255.0f, std::max(0.0f, std::nearbyint(e * 255.0f))));
+            }
+            const double sp = 1.0 / (255.0 * sum);   // zero point 0: no correction term
             for (int64_t d = 0; d < hd; ++d) {
                 int64_t acc = 0;
                 for (int64_t s = 0; s < S; ++s) acc += int64_t(pc[size_t(s)]) * vp.q(s, d);
-                acc -= int64_t(zp) * vp.sum[size_t(d)];
-                out[i * ldo + h * hd + d] = float(double(sp) * double(vp.scale[size_t(d)]) * double(acc));
+                out[i * ldo + h * hd + d] = float(sp * double(vp.scale[size_t(d)]) * double(acc));
             }
         }
     }

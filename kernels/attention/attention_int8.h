@@ -4,9 +4,11 @@
 //   scores = Q_h . K_h^T: Q's rows coded per (query, head) as the GEMM codes any A row (dynamic,
 //            asymmetric uint8); K_h coded per key, symmetric int8 (a key is a "weight column"),
 //            with the 1/sqrt(head_dim) scale folded into its column scales;
-//   P      = softmax(scores + mask bias) in fp32, row by row;
-//   out_h  = P . V_h: P's rows coded per query (their range is [0, max p], so code 255 is the
-//            row's largest weight), V_h coded per channel, symmetric int8.
+//   E      = exp(scores + mask bias - row max) in fp32, row by row: the softmax's numerators,
+//            in (0, 1] with 1 the row's largest;
+//   out_h  = (E . V_h) / row sum of E: E coded as round(255 e) (zero point 0, so code 255 is
+//            the row's largest weight), V_h coded per channel, symmetric int8, and 1 / (255 sum)
+//            the row's scale in the GEMM's dequantisation.
 //
 // Why per key and per channel: those are the GEMM's per-column scales, so one outlier key or
 // channel costs no resolution elsewhere; both are coded once per call, shared by every query tile.
@@ -27,8 +29,8 @@ void attention_int8(int64_t L, int64_t S, int heads, int head_dim, const float* 
                     int64_t ldk, const float* v, int64_t ldv, const uint8_t* key_padding_mask_or_null, float scale,
                     float* out, int64_t ldo);
 
-// The same arithmetic in plain loops (int8_quantize_rows for Q and P, the symmetric per-column
-// codes for K and V, exact integer sums, softmax in double); for tests. Queries of fewer than 8
+// The same arithmetic in plain loops (int8_quantize_rows for Q, the symmetric per-column codes
+// for K and V, exact integer sums, the numerators and their sum in double); for tests. Queries of fewer than 8
 // rows are coded too (unlike attention_int8), so tests can check the coding on tiny shapes.
 void attention_int8_reference(int64_t L, int64_t S, int heads, int head_dim, const float* q, int64_t ldq,
                               const float* k, int64_t ldk, const float* v, int64_t ldv,

@@ -70,6 +70,22 @@ void gemm_int8_packed(int64_t M, const float* A, int64_t lda, const PackedInt8& 
     gemm_detail::run_gemm(p, allow_threads);
 }
 
+void gemm_int8_packed_coded(int64_t M, const uint8_t* codes, int64_t ld_words, const float* row_scales,
+                            const int32_t* row_zeros, const PackedInt8& B, float* C, int64_t ldc, const GemmEpilogue& ep,
+                            bool allow_threads) {
+    check_args(M, B, C, ldc, ep);
+    if (M > 0 && B.n > 0 && B.k > 0 && (!codes || !row_scales || !row_zeros || ld_words < B.k_quads))
+        throw std::invalid_argument("gemm_int8_packed_coded: null codes, scales or zero points, or ld_words < K quads");
+    Problem p = problem(M, B, C, ldc, ep);
+    p.staged = reinterpret_cast<const uint32_t*>(codes);
+    p.staged_ld = ld_words;
+    p.staged_scales = row_scales;
+    p.staged_zeros = row_zeros;
+    gemm_detail::run_gemm(p, allow_threads);
+}
+
+int64_t int8_coded_row_words(int64_t K) { return Int8Gemm::staged_stride((K + 3) / 4); }
+
 void gemm_int8_direct_conv(const DirectConvA& a, const PackedInt8& B, float* C, int64_t ldc, const GemmEpilogue& ep) {
     const int64_t M = static_cast<int64_t>(a.Ho) * a.Wo;
     check_args(M, B, C, ldc, ep);

@@ -99,6 +99,13 @@ void gemm_int8_packed(int64_t M, const float* A, int64_t lda, const PackedInt8& 
                       const GemmEpilogue& ep, bool allow_threads = true);
 void gemm_int8_packed_rows(int64_t M, const GemmRowFill& fill, const PackedInt8& B, float* C, int64_t ldc,
                            const GemmEpilogue& ep);
+// gemm_int8_packed on rows the caller has coded already: row m's K codes (then zero points up
+// to whole quads) at codes + m * 4 * ld_words, x = row_scales[m] * (code - row_zeros[m]).
+// ld_words >= B's k quads; int8_coded_row_words(K) is the stride the GEMM itself stages with.
+void gemm_int8_packed_coded(int64_t M, const uint8_t* codes, int64_t ld_words, const float* row_scales,
+                            const int32_t* row_zeros, const PackedInt8& B, float* C, int64_t ldc, const GemmEpilogue& ep,
+                            bool allow_threads = true);
+int64_t int8_coded_row_words(int64_t K);
 bool gemm_int8_residual_may_be_output(const PackedInt8& B, const GemmEpilogue& ep);
 // A direct convolution (gemm.h's DirectConvA) on the uint8 codes of its padded input (in_u8,
 // in_scale, in_zero): K segments of whole quads, read in place.

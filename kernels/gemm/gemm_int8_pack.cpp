@@ -132,9 +132,16 @@ void pack_int8_strided(const float* b, int64_t K, int64_t N, int64_t ld_k, int64
     // 255 * 127 per product: longer sums could overflow the int32 accumulators.
     if (K > 65536) throw std::invalid_argument("pack_int8_strided: K above 65536 could overflow the int32 sums");
     const Isa level = int8_kernel_level();
-    if (p.k != K || p.n != N || p.level != level) {
-        p = PackedInt8(K, N, level);
-    } else {
+    const bool fresh = p.k != K || p.n != N || p.level != level;
+    if (fresh) p = PackedInt8(K, N, level);   // zero-filled
+    // The SIMD forms write every word, scale and sum of the N columns (the panels' columns past N
+    // stay zero from construction).
+    if (active_isa() != Isa::Scalar && K > 0 && (ld_k == 1 || ld_n == 1)) {
+        uint32_t* words = p.panel(0);
+        if (ld_n == 1) return gemm_detail::int8_pack_rows_avx2(b, K, N, ld_k, p.width, p.qmax, words, p.scale.data(), p.sum.data());
+        return gemm_detail::int8_pack_columns_avx2(b, K, N, ld_n, p.width, p.qmax, words, p.scale.data(), p.sum.data());
+    }
+    if (!fresh) {   // the plain loop ORs codes into zeroed words
         std::memset(p.words.get(), 0, static_cast<size_t>(p.num_panels() * p.k_quads * p.width) * sizeof(uint32_t));
         std::fill(p.scale.begin(), p.scale.end(), 0.f);
         std::fill(p.sum.begin(), p.sum.end(), 0);

@@ -373,3 +373,102 @@ TEST_CASE("int8_tensor_code and int8_quantize_with: the rule of int8_quantize_ro
         }
     }
 }
+
+TEST_CASE("pack_int8_strided: the plain per-column rule at every level, both layouts, reused storage, non-finite columns") {
+    RestoreRuntime restore;
+    struct Shape {
+        int64_t K, N;
+    };
+    for (Isa level : int8_levels()) {
+        REQUIRE(set_isa_limit(level));
+        PackedInt8 p(0, 0, Isa::Scalar);   // reused across shapes and layouts, as attention does
+        uint32_t seed = 70;
+        for (const Shape s : {Shape{32, 528}, Shape{528, 32}, Shape{20, 37}, Shape{37, 20}, Shape{1, 9}, Shape{7, 1},
+                              Shape{64, 64}, Shape{64, 64}, Shape{5, 33}}) {
+            for (bool rows_contiguous : {true, false}) {
+                const int64_t ld = (rows_contiguous ? s.N : s.K) + 3;
+                std::vector<float> b = random_vec(size_t((rows_contiguous ? s.K : s.N) * ld), seed++, -2.f, 2.f);
+                const int64_t ld_k = rows_contiguous ? ld : 1, ld_n = rows_contiguous ? 1 : ld;
+                auto at = [&](int64_t k, int64_t n) -> float& { return b[size_t(k * ld_k + n * ld_n)]; };
+                if (s.N > 3) at(s.K - 1, 3) = std::numeric_limits<float>::quiet_NaN();
+                if (s.N > 5) at(0, 5) = std::numeric_limits<float>::infinity();
+                if (s.N > 6)
+                    for (int64_t k = 0; k < s.K; ++k) at(k, 6) = 0.f;
+                if (s.N > 7) at(s.K / 2, 7) = 2.5f;   // a tie: x * inv = 127.5 rounds to even
+                pack_int8_strided(b.data(), s.K, s.N, ld_k, ld_n, p);
+                INFO("level " << isa_name(level) << " K " << s.K << " N " << s.N << " rows contiguous " << rows_contiguous);
+                REQUIRE(p.k == s.K);
+                REQUIRE(p.n == s.N);
+                CHECK(p.level == int8_kernel_level());
+                const float qmax = float(p.qmax);
+                int bad = 0;
+                for (int64_t n = 0; n < s.N; ++n) {
+                    float amax = 0.f;
+                    bool finite = true;
+                    for (int64_t k = 0; k < s.K; ++k) {
+                        finite &= std::isfinite(at(k, n));
+                        amax = std::max(amax, std::fabs(at(k, n)));
+                    }
+                    const float inv = finite && amax > 0.f ? qmax / amax : 0.f;
+                    int32_t sum = 0;
+                    for (int64_t k = 0; k < s.K; ++k) {
+                        const int q = finite ? int(std::min(qmax, std::max(-qmax, std::nearbyint(at(k, n) * inv)))) : 0;
+                        sum += q;
+                        bad += p.q(k, n) != q;
+                    }
+                    for (int64_t k = s.K; k < p.k_quads * 4; ++k) bad += p.q(k, n) != 0;   // padded quads
+                    if (finite) bad += p.scale[size_t(n)] != amax / qmax;
+                    else bad += !std::isnan(p.scale[size_t(n)]);
+                    bad += p.sum[size_t(n)] != sum;
+                }
+                for (int64_t n = s.N; n < p.num_panels() * p.width; ++n) {   // the last panel's columns past N
+                    for (int64_t k = 0; k < p.k_quads * 4; ++k) bad += p.q(k, n) != 0;
+                    bad += p.scale[size_t(n)] != 0.f || p.sum[size_t(n)] != 0;
+                }
+                CHECK(bad == 0);
+            }
+        }
+    }
+}
+
+TEST_CASE("int8 gemm on rows coded by the caller (gemm_int8_packed_coded) equals gemm_packed on the fp32 rows") {
+    RestoreRuntime restore;
+    for (Isa level : int8_levels()) {
+        REQUIRE(set_isa_limit(level));
+        for (int64_t K : {3, 32, 65, 528}) {
+            for (int64_t N : {17, 32, 70}) {
+                std::vector<float> W = random_vec(size_t(N * K), uint32_t(3 * K + N), -1.f, 1.f);
+                const PackedMatrix P = pack_weights_int8(W.data(), N, K, K);
+                for (int64_t M : {1, 14, 56}) {
+                    const int64_t lda = K + 1, ldc = N + 2, words = int8_coded_row_words(K);
+                    REQUIRE(words >= P.int8()->k_quads);
+                    std::vector<float> A = random_vec(size_t(M * lda), uint32_t(M + 17 * K), -2.f, 3.f);
+                    std::vector<uint8_t> codes(size_t(M * words * 4), 0xee);
+                    std::vector<float> scales(static_cast<size_t>(M), 0.f);
+                    std::vector<int32_t> zeros(static_cast<size_t>(M), 0);
+                    int8_quantize_rows(A.data(), lda, M, K, codes.data(), words * 4, scales.data(), zeros.data());
+                    for (int threads : {1, 2}) {
+                        set_num_threads(threads);
+                        std::vector<float> ref(size_t(M * ldc), 0.f), got(size_t(M * ldc), 0.f);
+                        GemmEpilogue ep;
+                        ep.bias = W.data();
+                        gemm_packed(M, A.data(), lda, P, ref.data(), ldc, ep);
+                        gemm_int8_packed_coded(M, codes.data(), words, scales.data(), zeros.data(), *P.int8(), got.data(),
+                                               ldc, ep, threads > 1);
+                        INFO(isa_name(level) << " M " << M << " N " << N << " K " << K << " threads " << threads);
+                        CHECK(got == ref);   // the same codes, the same integer sums
+                    }
+                }
+            }
+        }
+    }
+    const PackedMatrix P = pack_weights_int8(std::vector<float>(64, 0.5f).data(), 8, 8, 8);
+    std::vector<float> C(8);
+    std::vector<uint8_t> codes(64);
+    float s = 1.f;
+    int32_t z = 0;
+    CHECK_THROWS_AS(gemm_int8_packed_coded(1, codes.data(), 1, &s, &z, *P.int8(), C.data(), 8, GemmEpilogue{}),
+                    std::invalid_argument);   // 1 word < 2 quads of K = 8
+    CHECK_THROWS_AS(gemm_int8_packed_coded(1, nullptr, 4, &s, &z, *P.int8(), C.data(), 8, GemmEpilogue{}),
+                    std::invalid_argument);
+}

@@ -29,6 +29,15 @@ void int8_quantize_with_avx2(float inv, int32_t zero, const float* src, int64_t 
 // The range [min(0, min x), max(0, max x)] of n floats with AVX2; false if one is inf or NaN.
 bool int8_range_avx2(const float* src, int64_t n, float* lo, float* hi);
 
+// pack_int8_strided (gemm_int8.h) with AVX2 (gemm_int8_pack_avx2.cpp), the same bytes: B[k][n]
+// at b[k * ld_k + n] (rows contiguous) or at b[k + n * ld_n] (columns contiguous), coded per
+// column into the panels at `words` (k quads of `width` words each); writes every word of the
+// N columns, their scales and their code sums.
+void int8_pack_rows_avx2(const float* b, int64_t K, int64_t N, int64_t ld_k, int width, int qmax, uint32_t* words,
+                         float* scale, int32_t* sum);
+void int8_pack_columns_avx2(const float* b, int64_t K, int64_t N, int64_t ld_n, int width, int qmax, uint32_t* words,
+                            float* scale, int32_t* sum);
+
 // AVX512_BF16 conversion of rows (see bf16_convert_rows in gemm_bf16.h).
 void bf16_convert_rows_avx512(const float* src, int64_t lds, int64_t rows, int64_t K, uint16_t* dst, int64_t ldd);
 
