@@ -5,11 +5,12 @@
 #include <cstddef>
 #include <vector>
 
+#include "engine/cpu_features.h"
 #include "engine/scratch.h"
 #include "engine/thread_pool.h"
 #include "kernels/attention/attention.h"
 #include "kernels/gemm/gemm_int8.h"
-#include "kernels/ops/softmax.h"
+#include "kernels/attention/x86/attention_codes.h"
 
 namespace exot {
 namespace {
@@ -19,8 +20,6 @@ constexpr int64_t kMinInt8Rows = 8;
 // Query rows per task (4 tiles of the AVX-512 kernel; measured against 32, 48, 64 and 128): its
 // scores (kTileRows x S fp32, 118 KB at S = 528) stay in L2 between the two products.
 constexpr int64_t kTileRows = 56;
-// The code of softmax numerators in [0, 1]: x = code / 255.
-constexpr Int8Code kUnitCode{1.0f / 255.0f, 255.0f, 0};
 
 // The per-head coded K and V of one call, kept between calls so that their storage is reused.
 struct CodedHeads {
@@ -43,6 +42,43 @@ bool mask_bias(int64_t S, const uint8_t* mask, std::vector<float>& bias) {
         else any = true;
     }
     return any;
+}
+
+// The portable form of softmax_codes (x86/attention_codes.h), with the same polynomial exp.
+float exp_nonpositive(float d) {
+    if (std::isnan(d)) return d;
+    d = std::max(-87.0f, d);
+    const float n = std::nearbyint(d * 1.44269504f);
+    const float r = std::fma(-n, 0.693147181f, d);
+    float p = std::fma(1.0f / 24, r, 1.0f / 6);
+    p = std::fma(p, r, 0.5f);
+    p = std::fma(p, r, 1.0f);
+    p = std::fma(p, r, 1.0f);
+    return std::ldexp(p, static_cast<int>(n));
+}
+
+void softmax_codes_portable(int64_t rows, int64_t n, const float* x, int64_t ldx, uint8_t* codes, int64_t ldc,
+                            float* sums) {
+    for (int64_t r = 0; r < rows; ++r) {
+        const float* xr = x + r * ldx;
+        float m = -INFINITY;
+        for (int64_t i = 0; i < n; ++i) m = std::max(m, xr[i]);
+        float sum = 0.0f;
+        for (int64_t i = 0; i < n; ++i) {
+            const float e = exp_nonpositive(xr[i] - m);
+            sum += e;
+            codes[r * ldc + i] = std::isnan(e) ? 0 : static_cast<uint8_t>(std::nearbyint(e * 255.0f));
+        }
+        sums[r] = sum;
+    }
+}
+
+void softmax_codes(int64_t rows, int64_t n, const float* x, int64_t ldx, uint8_t* codes, int64_t ldc, float* sums) {
+    switch (active_isa()) {
+        case Isa::Avx512: return x86::softmax_codes_avx512(rows, n, x, ldx, codes, ldc, sums);
+        case Isa::Avx2: return x86::softmax_codes_avx2(rows, n, x, ldx, codes, ldc, sums);
+        default: return softmax_codes_portable(rows, n, x, ldx, codes, ldc, sums);
+    }
 }
 
 void zero_rows(int64_t L, int64_t width, float* out, int64_t ldo) {
@@ -97,10 +133,9 @@ void attention_int8(int64_t L, int64_t S, int heads, int head_dim, const float* 
                          false);
         // The weights' numerators e = exp(score - max) lie in (0, 1] with 1 the row's largest:
         // code = round(255 e) with zero point 0, and 1 / sum folded into the row's scale.
-        softmax_numerators_serial(rows, S, scores, scores, sums);
+        softmax_codes(rows, S, scores, S, codes, code_words * 4, sums);
         for (int64_t r = 0; r < rows; ++r) {
             uint8_t* row = codes + r * code_words * 4;
-            int8_quantize_with(kUnitCode, scores + r * S, S, row);
             std::fill(row + S, row + padded_S, uint8_t{0});
             row_scales[r] = 1.0f / (255.0f * sums[r]);
             row_zeros[r] = 0;

@@ -5,7 +5,8 @@
 //            asymmetric uint8); K_h coded per key, symmetric int8 (a key is a "weight column"),
 //            with the 1/sqrt(head_dim) scale folded into its column scales;
 //   E      = exp(scores + mask bias - row max) in fp32, row by row: the softmax's numerators,
-//            in (0, 1] with 1 the row's largest;
+//            in (0, 1] with 1 the row's largest (a polynomial exp accurate to 4e-5, enough
+//            for 8-bit codes: x86/attention_codes.h);
 //   out_h  = (E . V_h) / row sum of E: E coded as round(255 e) (zero point 0, so code 255 is
 //            the row's largest weight), V_h coded per channel, symmetric int8, and 1 / (255 sum)
 //            the row's scale in the GEMM's dequantisation.
@@ -30,7 +31,7 @@ void attention_int8(int64_t L, int64_t S, int heads, int head_dim, const float* 
                     float* out, int64_t ldo);
 
 // The same arithmetic in plain loops (int8_quantize_rows for Q, the symmetric per-column codes
-// for K and V, exact integer sums, the numerators and their sum in double); for tests. Queries of fewer than 8
+// for K and V, exact integer sums, the numerators (libm exp) and their sum in double); for tests. Queries of fewer than 8
 // rows are coded too (unlike attention_int8), so tests can check the coding on tiny shapes.
 void attention_int8_reference(int64_t L, int64_t S, int heads, int head_dim, const float* q, int64_t ldq,
                               const float* k, int64_t ldk, const float* v, int64_t ldv,

@@ -27,38 +27,7 @@ void softmax_rows_portable(int64_t rows, int64_t n, const float* x, float* out) 
     }
 }
 
-void softmax_rows_at(Isa isa, int64_t rows, int64_t n, const float* x, float* out) {
-    if (isa == Isa::Avx512) return x86::avx512::softmax_rows(rows, n, x, out);
-    if (isa == Isa::Avx2) return x86::avx2::softmax_rows(rows, n, x, out);
-    softmax_rows_portable(rows, n, x, out);
-}
-
 }  // namespace
-
-void softmax_rows_serial(int64_t rows, int64_t n, const float* x, float* out) {
-    if (rows < 0 || n < 0) throw std::invalid_argument("softmax_rows_serial: negative shape");
-    if (rows == 0 || n == 0) return;
-    softmax_rows_at(active_isa(), rows, n, x, out);
-}
-
-void softmax_numerators_serial(int64_t rows, int64_t n, const float* x, float* out, float* sums) {
-    if (rows < 0 || n < 0) throw std::invalid_argument("softmax_numerators_serial: negative shape");
-    const Isa isa = active_isa();
-    if (isa == Isa::Avx512) return x86::avx512::exp_shifted_rows(rows, n, x, out, sums);
-    if (isa == Isa::Avx2) return x86::avx2::exp_shifted_rows(rows, n, x, out, sums);
-    for (int64_t r = 0; r < rows; ++r) {
-        const float* xr = x + r * n;
-        float* o = out + r * n;
-        float m = -INFINITY;
-        for (int64_t i = 0; i < n; ++i) m = std::max(m, xr[i]);
-        float sum = 0.0f;
-        for (int64_t i = 0; i < n; ++i) {
-            o[i] = std::exp(xr[i] - m);
-            sum += o[i];
-        }
-        sums[r] = sum;
-    }
-}
 
 void softmax_rows(int64_t rows, int64_t n, const float* x, float* out) {
     if (rows < 0 || n < 0) throw std::invalid_argument("softmax_rows: negative shape");
@@ -66,7 +35,9 @@ void softmax_rows(int64_t rows, int64_t n, const float* x, float* out) {
     const Isa isa = active_isa();
     auto body = [&](int64_t r0, int64_t r1) {
         const int64_t off = r0 * n;
-        softmax_rows_at(isa, r1 - r0, n, x + off, out + off);
+        if (isa == Isa::Avx512) return x86::avx512::softmax_rows(r1 - r0, n, x + off, out + off);
+        if (isa == Isa::Avx2) return x86::avx2::softmax_rows(r1 - r0, n, x + off, out + off);
+        softmax_rows_portable(r1 - r0, n, x + off, out + off);
     };
     constexpr int64_t kMinChunk = 1 << 14;   // floats per task worth a thread
     if (rows * n < 2 * kMinChunk) return body(0, rows);

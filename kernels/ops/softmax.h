@@ -9,12 +9,6 @@ namespace exot {
 // out[r, :] = softmax(x[r, :]) over n values per row; out may alias x. Rows are spread over
 // current_pool(). A row that is entirely -inf gives NaN, as in PyTorch.
 void softmax_rows(int64_t rows, int64_t n, const float* x, float* out);
-// The same on the calling thread only (for kernels that already run one task per thread).
-void softmax_rows_serial(int64_t rows, int64_t n, const float* x, float* out);
-// The softmax's numerators on the calling thread: out[r, :] = exp(x[r, :] - max of the row)
-// (the row's largest value becomes 1) and sums[r] their sum, for a kernel that normalises later
-// (int8 attention folds 1 / sum into its weights' row scale). out may alias x.
-void softmax_numerators_serial(int64_t rows, int64_t n, const float* x, float* out, float* sums);
 // Plain version with double accumulation and std::exp in double.
 void softmax_rows_reference(int64_t rows, int64_t n, const float* x, float* out);
 

@@ -143,33 +143,3 @@ TEST_CASE("soft_argmax matches the reference on the corner head's 20x20 map and 
     CHECK(y == doctest::Approx(7 * 16.0).epsilon(1e-6));
     CHECK_THROWS_AS(exot::soft_argmax(s.data(), 0, 20, 16.0f, &x, &y, nullptr), std::invalid_argument);
 }
-
-TEST_CASE("softmax_numerators_serial: exp(x - row max) and the row sums, against double, every ISA") {
-    RestoreRuntime restore;
-    for (int64_t n : {1, 7, 16, 33, 528}) {
-        const int64_t rows = 5;
-        std::vector<float> x = random_vec(size_t(rows * n), uint32_t(n), -6.f, 6.f);
-        if (n > 3) x[2] = -kInf;   // a masked key
-        for (Isa isa : cpu_isas()) {
-            REQUIRE(exot::set_isa_limit(isa));
-            std::vector<float> out(x.size()), sums(static_cast<size_t>(rows), 0.f);
-            exot::softmax_numerators_serial(rows, n, x.data(), out.data(), sums.data());
-            for (int64_t r = 0; r < rows; ++r) {
-                double m = -INFINITY, sum = 0.0, worst = 0.0;
-                for (int64_t i = 0; i < n; ++i) m = std::max(m, double(x[size_t(r * n + i)]));
-                float largest = 0.f;
-                for (int64_t i = 0; i < n; ++i) {
-                    const double e = std::exp(double(x[size_t(r * n + i)]) - m);
-                    sum += e;
-                    worst = std::max(worst, std::fabs(double(out[size_t(r * n + i)]) - e));
-                    largest = std::max(largest, out[size_t(r * n + i)]);
-                }
-                INFO("isa " << exot::isa_name(isa) << " n " << n << " row " << r);
-                CHECK(worst <= 4e-7);
-                CHECK(largest == doctest::Approx(1.0).epsilon(1e-6));
-                CHECK(std::fabs(double(sums[size_t(r)]) - sum) <= 1e-6 * sum * std::sqrt(double(n)));
-            }
-            if (n > 3) CHECK(out[2] == 0.f);
-        }
-    }
-}

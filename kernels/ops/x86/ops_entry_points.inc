@@ -15,10 +15,6 @@ void softmax_rows(int64_t rows, int64_t n, const float* x, float* out) {
     for (int64_t r = 0; r < rows; ++r) softmax_row<V>(x + r * n, out + r * n, n);
 }
 
-void exp_shifted_rows(int64_t rows, int64_t n, const float* x, float* out, float* sums) {
-    for (int64_t r = 0; r < rows; ++r) sums[r] = exp_shifted_sum<V>(x + r * n, max_of<V>(x + r * n, n), out + r * n, n);
-}
-
 void layer_norm_rows(int64_t rows, int64_t C, const float* x, const float* residual, const float* gamma,
                      const float* beta, float eps, float* out) {
     for (int64_t r = 0; r < rows; ++r)

@@ -41,8 +41,6 @@ namespace x86 {
     void sigmoid(const float* x, float* out, int64_t n);                                                      \
     void scale_rows(int64_t rows, int64_t C, const float* x, const float* row_scale, float* out);            \
     void softmax_rows(int64_t rows, int64_t n, const float* x, float* out);                                   \
-    /* exp(x - row max) per row, unnormalised, with each row's sum (int8 attention). */                       \
-    void exp_shifted_rows(int64_t rows, int64_t n, const float* x, float* out, float* sums);                  \
     void layer_norm_rows(int64_t rows, int64_t C, const float* x, const float* residual, const float* gamma, \
                          const float* beta, float eps, float* out);                                           \
     void max_pool_rows(const float* in, int H, int W, int C, int k, int stride, int pad, int OW, int oh_begin, \
