@@ -1,10 +1,14 @@
 #include "tracker/model/transformer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
+#include "engine/scratch.h"
+#include "engine/thread_pool.h"
 #include "kernels/attention/attention.h"
 #include "kernels/attention/attention_int8.h"
+#include "kernels/gemm/gemm_int8.h"
 #include "kernels/ops/elementwise.h"
 #include "tracker/model/graph_ops.h"
 #include "weights_format/weights_file.h"
@@ -68,6 +72,46 @@ ValueId add_attention(Graph& g, const std::string& name, const Transformer& t, i
     return out;
 }
 
+// Query rows per task of the fused int8 feed-forward (add_ffn_int8): a block's hidden rows
+// (kFfnRows x ff fp32, 458 KB at ff = 2048; measured against 14 and 28) stay in the worker's L2
+// between the two products.
+constexpr int64_t kFfnRows = 56;
+
+// x + linear2(relu(linear1(x))) for int8 weights, by blocks of rows: each task runs both
+// products for its rows on its own thread, so the hidden activations (528 x 2048 fp32 = 4.3 MB
+// in the encoder) never go out to memory and back before linear2 codes them. Per element the
+// same arithmetic as the two GEMM nodes (rows are coded and summed alone either way).
+ValueId add_ffn_int8(Graph& g, const std::string& name, const FeedForwardWeights& f, ValueId x, int64_t L) {
+    const PackedInt8* w1 = f.w1->int8();
+    const PackedInt8* w2 = f.w2->int8();
+    const int64_t d = w2->n, ff = w1->n;
+    const ValueId out = g.value(name, Shape{L, d});
+    const float* b1 = f.b1;
+    const float* b2 = f.b2;
+    Graph* gp = &g;
+    g.add_node(name, "gemm", {x}, {out}, 2.0 * double(L) * double(d) * double(ff), [=] {
+        const float* in = gp->data(x);
+        float* o = gp->data(out);
+        const int64_t blocks = (L + kFfnRows - 1) / kFfnRows;
+        current_pool().parallel_for(blocks, [&](int64_t b, int) {
+            const int64_t r0 = b * kFfnRows, rows = std::min(kFfnRows, L - r0);
+            thread_local ScratchBuffer hidden_buf;
+            float* hidden = hidden_buf.get<float>(static_cast<size_t>(kFfnRows * ff));
+            GemmEpilogue e1;
+            e1.bias = b1;
+            e1.relu = true;
+            gemm_int8_packed(rows, in + r0 * d, d, *w1, hidden, ff, e1, false);
+            GemmEpilogue e2;
+            e2.bias = b2;
+            e2.residual = in + r0 * d;
+            e2.ldr = d;
+            e2.residual_after_sum = true;
+            gemm_int8_packed(rows, hidden, ff, *w2, o + r0 * d, d, e2, false);
+        });
+    });
+    return out;
+}
+
 }  // namespace
 
 Transformer load_transformer(const WeightsFile& f, const ExotConfig& cfg, LayerStore& st) {
@@ -126,8 +170,13 @@ ValueId add_encoder(Graph& g, const Transformer& t, ValueId src, ValueId pos, co
         const ValueId att = add_attention(g, n + ".attention", t, L, L, qk, 0, 2 * d, qk, d, 2 * d, v, 0, d, mask);
         const ValueId res1 = add_linear(g, k, n + ".out_proj", *e.attn.out, e.attn.out_bias, att, L, -1, 0, false, src);
         const ValueId x1 = add_layer_norm(g, n + ".norm1", res1, e.norm1.gamma, e.norm1.beta);
-        const ValueId h = add_linear(g, k, n + ".linear1", *e.ffn.w1, e.ffn.b1, x1, L, -1, 0, true);
-        const ValueId res2 = add_linear(g, k, n + ".linear2", *e.ffn.w2, e.ffn.b2, h, L, -1, 0, false, x1);
+        ValueId res2;
+        if (e.ffn.w1->int8() && e.ffn.w2->int8()) {
+            res2 = add_ffn_int8(g, n + ".ffn", e.ffn, x1, L);
+        } else {
+            const ValueId h = add_linear(g, k, n + ".linear1", *e.ffn.w1, e.ffn.b1, x1, L, -1, 0, true);
+            res2 = add_linear(g, k, n + ".linear2", *e.ffn.w2, e.ffn.b2, h, L, -1, 0, false, x1);
+        }
         src = add_layer_norm(g, n + ".norm2", res2, e.norm2.gamma, e.norm2.beta);
     }
     return src;
