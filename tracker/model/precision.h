@@ -3,8 +3,10 @@
 // each GEMM stages them, sums and everything outside the GEMMs in fp32; needs AVX512_BF16) or
 // int8 (convolution and linear weights quantised per output channel after the batch norms are
 // folded, activations quantised per row at run time, int32 sums dequantised in the GEMM's
-// epilogue; attention, layer norm, soft-argmax, the OOD head (forward and ODIN input gradient)
-// and the exit decision stay fp32; kernels for AVX512_VNNI, AVX-VNNI, AVX2 and a portable one).
+// epilogue; attention's two products on the int8 GEMM around an fp32 softmax; the softmax,
+// layer norm, soft-argmax, the OOD head's linear layers and ODIN input gradient, the backbone's
+// projections and the exit decision stay fp32; kernels for AVX512_VNNI, AVX-VNNI, AVX2 and a
+// portable one).
 // The -fast variants run the 3x3 stride-1 convolutions as Winograd (kernels/conv/winograd.h):
 // fp32-fast with F(4,3) (about 1e-5 of the output scale from the direct sum, so not the parity
 // mode), bf16-fast with F(2,3) (F(4,3) amplifies bf16's rounding to several percent).
@@ -41,7 +43,7 @@ void convert_to_bf16(LayerStore& store);
 // The same to int8 (the ODIN input gradient keeps its own fp32 weights, as with bf16), except
 // the convolutions in store.int8_keeps_fp32: the backbone's shortcut projections and its
 // projection to the transformer (load_backbone). ExotWeights::load converts the store before
-// the OOD head is added: the head stays fp32.
+// the OOD head is added, then only the head's convolutions (convert_ood_head_convs_to_int8).
 void convert_to_int8(LayerStore& store);
 
 }  // namespace exot
