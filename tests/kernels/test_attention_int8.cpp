@@ -13,6 +13,7 @@
 #include "engine/thread_pool.h"
 #include "kernels/attention/attention.h"
 #include "kernels/attention/attention_int8.h"
+#include "kernels/attention/x86/attention_codes.h"
 #include "kernels/gemm/gemm_int8.h"
 #include "tests/support/kernel_checks.h"
 
@@ -188,4 +189,46 @@ TEST_CASE("int8 attention: zero rows without keys, the fp32 kernel below 8 queri
     std::vector<float> out(9 * 16, 0.f);
     exot::attention_int8(9, 4, 2, 8, x.data(), 16, keys.data(), 16, x.data(), 16, nullptr, 1.f, out.data(), 16);
     for (int64_t i = 0; i < 9; ++i) CHECK(std::isnan(out[size_t(i * 16)]));
+}
+
+TEST_CASE("softmax codes (AVX2, AVX-512): round(255 exp(x - max)) within one code, sums within 5e-5, masked and NaN scores") {
+    using Fn = void (*)(int64_t, int64_t, const float*, int64_t, uint8_t*, int64_t, float*);
+    std::vector<std::pair<const char*, Fn>> forms;
+    if (exot::isa_supported(Isa::Avx2)) forms.push_back({"avx2", exot::x86::softmax_codes_avx2});
+    else MESSAGE("skipped the AVX2 softmax codes: this CPU has no AVX2");
+    if (exot::isa_supported(Isa::Avx512)) forms.push_back({"avx512", exot::x86::softmax_codes_avx512});
+    else MESSAGE("skipped the AVX-512 softmax codes: this CPU has no AVX-512");
+    for (const auto& [name, fn] : forms) {
+        for (int64_t n : {1, 7, 8, 15, 16, 33, 528}) {
+            const int64_t rows = 4, ldx = n + 3, ldc = n + 5;
+            std::vector<float> x = random_vec(size_t(rows * ldx), uint32_t(n), -12.f, 12.f);
+            if (n > 2) x[1] = -INFINITY;                    // a masked key in row 0
+            if (n > 4) x[size_t(2 * ldx + 3)] = NAN;        // a NaN score in row 2
+            std::vector<uint8_t> codes(size_t(rows * ldc), 0xaa);
+            std::vector<float> sums(size_t(rows), 0.f);
+            fn(rows, n, x.data(), ldx, codes.data(), ldc, sums.data());
+            INFO(name << " n " << n);
+            for (int64_t r = 0; r < rows; ++r) {
+                if (n > 4 && r == 2) {
+                    CHECK(std::isnan(sums[size_t(r)]));
+                    continue;
+                }
+                double m = -INFINITY, sum = 0.0;
+                for (int64_t i = 0; i < n; ++i) m = std::max(m, double(x[size_t(r * ldx + i)]));
+                int off = 0, at_max = 0;
+                for (int64_t i = 0; i < n; ++i) {
+                    const double e = std::exp(double(x[size_t(r * ldx + i)]) - m);
+                    sum += e;
+                    const int code = codes[size_t(r * ldc + i)];
+                    off += std::abs(code - int(std::nearbyint(255.0 * e))) > 1;
+                    at_max += code == 255;
+                }
+                CHECK(off == 0);
+                CHECK(at_max >= 1);   // the row's largest weight is code 255
+                CHECK(std::fabs(double(sums[size_t(r)]) - sum) <= 5e-5 * sum);   // the polynomial: 4.2e-5 at most
+                for (int64_t i = n; i < ldc; ++i) CHECK(codes[size_t(r * ldc + i)] == 0xaa);   // not written past n
+            }
+            if (n > 2) CHECK(codes[1] == 0);
+        }
+    }
 }
