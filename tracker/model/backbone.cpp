@@ -75,13 +75,24 @@ BackboneNodes add_backbone(Graph& g, const Backbone& b, const FeatureMap& input,
     }
     x = pooled;
     for (size_t li = 0; li < b.layers.size(); ++li) {
+        FeatureMap next_conv1_out;   // set when the previous block's conv3 node also ran this conv1
         for (size_t bi = 0; bi < b.layers[li].size(); ++bi) {
             const BottleneckBlock& blk = b.layers[li][bi];
             const std::string n = tag + ".layer" + std::to_string(li + 1) + "." + std::to_string(bi);
             const FeatureMap identity = blk.downsample ? add_conv(g, k, n + ".downsample", *blk.downsample, x, false) : x;
-            FeatureMap y = add_conv(g, k, n + ".conv1", *blk.conv1, x, true);
+            FeatureMap y = next_conv1_out.id >= 0 ? next_conv1_out : add_conv(g, k, n + ".conv1", *blk.conv1, x, true);
+            next_conv1_out = FeatureMap{};
             y = add_conv(g, k, n + ".conv2", *blk.conv2, y, true);
-            x = add_conv(g, k, n + ".conv3", *blk.conv3, y, true, identity.id);  // relu(bn3(conv3) + identity)
+            // relu(bn3(conv3) + identity); with int8 weights fused with the next block's conv1.
+            const BottleneckBlock* next = bi + 1 < b.layers[li].size() ? &b.layers[li][bi + 1] : nullptr;
+            if (next && !next->downsample && pointwise_pair_fusable(k, *blk.conv3, *next->conv1, y)) {
+                const std::string nn = tag + ".layer" + std::to_string(li + 1) + "." + std::to_string(bi + 1);
+                const FeatureMapPair pair = add_pointwise_pair(g, n + ".conv3", *blk.conv3, y, identity.id, nn + ".conv1", *next->conv1);
+                x = pair.a;
+                next_conv1_out = pair.b;
+            } else {
+                x = add_conv(g, k, n + ".conv3", *blk.conv3, y, true, identity.id);
+            }
         }
     }
     BackboneNodes out;

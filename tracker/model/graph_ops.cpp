@@ -1,5 +1,8 @@
 #include "tracker/model/graph_ops.h"
 
+#include <algorithm>
+
+#include "engine/thread_pool.h"
 #include "kernels/ops/elementwise.h"
 #include "kernels/ops/layer_norm.h"
 
@@ -35,6 +38,54 @@ FeatureMap add_conv(Graph& g, const GemmKernelSet& k, const std::string& name, c
                     relu, scratch >= 0 ? gp->data(scratch) : nullptr);
     });
     if (winograd) g.set_executed_macs(conv2d_executed_macs(conv, in.h, in.w));
+    return out;
+}
+
+namespace {
+
+bool plain_pointwise(const Conv2dLayer& c) {
+    const Conv2dShape& s = c.s;
+    return s.kh == 1 && s.kw == 1 && s.stride == 1 && s.pad == 0 && c.w.int8() && !c.bias_row && !c.winograd;
+}
+
+}  // namespace
+
+bool pointwise_pair_fusable(const GemmKernelSet& k, const Conv2dLayer& a, const Conv2dLayer& b, const FeatureMap& in) {
+    // Our kernels only (a substitute set runs its own convolutions), and a's output over its
+    // residual as add_conv would place it.
+    return k.conv2d == our_gemm_kernels().conv2d && plain_pointwise(a) && plain_pointwise(b) && a.s.cout == b.s.cin &&
+           conv2d_residual_may_be_output(a, in.h, in.w);
+}
+
+FeatureMapPair add_pointwise_pair(Graph& g, const std::string& name, const Conv2dLayer& conv_a, const FeatureMap& in,
+                                  ValueId residual, const std::string& name_b, const Conv2dLayer& conv_b) {
+    FeatureMapPair out;
+    out.a = {g.value(name, Shape{in.h, in.w, conv_a.s.cout}), in.h, in.w, conv_a.s.cout};
+    out.b = {g.value(name_b, Shape{in.h, in.w, conv_b.s.cout}), in.h, in.w, conv_b.s.cout};
+    g.reuse_buffer(out.a.id, residual);
+    const int64_t pixels = int64_t(in.h) * in.w;
+    const double macs = double(pixels) * conv_a.s.cout * (double(conv_a.s.cin) + double(conv_b.s.cout));
+    // About 128 KB of a's rows per block (whole tiles of the AVX-512 kernel's 14 rows).
+    const int64_t block = std::max<int64_t>(14, 32768 / conv_a.s.cout / 14 * 14);
+    const Conv2dLayer* ca = &conv_a;
+    const Conv2dLayer* cb = &conv_b;
+    const ValueId x = in.id, a = out.a.id, b = out.b.id;
+    Graph* gp = &g;
+    g.add_node(name + "+" + name_b.substr(name_b.find('.') + 1), "conv", {x, residual}, {a, b}, macs, [=] {
+        const float* src = gp->data(x);
+        const float* res = gp->data(residual);
+        float* oa = gp->data(a);
+        float* ob = gp->data(b);
+        const int ca_in = ca->s.cin, ca_out = ca->s.cout, cb_out = cb->s.cout;
+        current_pool().parallel_for((pixels + block - 1) / block, [&](int64_t t, int) {
+            const int64_t p0 = t * block;
+            const int rows = static_cast<int>(std::min(block, pixels - p0));
+            // A block of pixels is a 1 x rows map to a 1x1 convolution; inside a pool task the
+            // kernels run on this thread only.
+            conv2d_nhwc(*ca, src + p0 * ca_in, 1, rows, oa + p0 * ca_out, res + p0 * ca_out, true, nullptr);
+            conv2d_nhwc(*cb, oa + p0 * ca_out, 1, rows, ob + p0 * cb_out, nullptr, true, nullptr);
+        });
+    });
     return out;
 }
 

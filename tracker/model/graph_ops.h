@@ -22,6 +22,17 @@ struct FeatureMap {
 FeatureMap add_conv(Graph& g, const GemmKernelSet& k, const std::string& name, const Conv2dLayer& conv, const FeatureMap& in,
                     bool relu, ValueId residual = -1);
 
+// Two 1x1 stride-1 convolutions in a row with int8 weights, a = relu(conv_a(in) + residual)
+// kept (written over the residual) and b = relu(conv_b(a)): a bottleneck's conv3 and the next
+// one's conv1. By blocks of pixels, both products of a block on one thread, so b reads a's rows
+// back from L2 rather than memory; per element the same arithmetic as two add_conv nodes.
+struct FeatureMapPair {
+    FeatureMap a, b;
+};
+bool pointwise_pair_fusable(const GemmKernelSet& k, const Conv2dLayer& a, const Conv2dLayer& b, const FeatureMap& in);
+FeatureMapPair add_pointwise_pair(Graph& g, const std::string& name, const Conv2dLayer& conv_a, const FeatureMap& in,
+                                  ValueId residual, const std::string& name_b, const Conv2dLayer& conv_b);
+
 // out[rows, N] = in[rows, K] (row stride lda) * W^T + bias (+ residual) (+ relu).
 // in_offset/lda let a node read a row range or column block of a larger value.
 ValueId add_linear(Graph& g, const GemmKernelSet& k, const std::string& name, const PackedMatrix& w, const float* bias, ValueId in,
