@@ -10,6 +10,7 @@
 #include "kernels/attention/attention_int8.h"
 #include "kernels/gemm/gemm_int8.h"
 #include "kernels/ops/elementwise.h"
+#include "kernels/ops/layer_norm.h"
 #include "tracker/model/graph_ops.h"
 #include "weights_format/weights_file.h"
 
@@ -72,47 +73,62 @@ ValueId add_attention(Graph& g, const std::string& name, const Transformer& t, i
     return out;
 }
 
-// Query rows per task of the fused int8 feed-forward (add_ffn_int8): a block's hidden rows
-// (kFfnRows x ff fp32, 458 KB at ff = 2048; measured against 14 and 28) stay in the worker's L2
-// between the two products.
-constexpr int64_t kFfnRows = 56;
+}  // namespace
 
-// x + linear2(relu(linear1(x))) for int8 weights, by blocks of rows: each task runs both
-// products for its rows on its own thread, so the hidden activations (528 x 2048 fp32 = 4.3 MB
-// in the encoder) never go out to memory and back before linear2 codes them. Per element the
-// same arithmetic as the two GEMM nodes (rows are coded and summed alone either way).
-ValueId add_ffn_int8(Graph& g, const std::string& name, const FeedForwardWeights& f, ValueId x, int64_t L) {
-    const PackedInt8* w1 = f.w1->int8();
-    const PackedInt8* w2 = f.w2->int8();
+// Query rows per task of the fused int8 encoder tail (add_encoder_tail_int8): a block's hidden
+// rows (kTailRows x ff fp32, 458 KB at ff = 2048; measured against 14 and 28) stay in the
+// worker's L2 between the feed-forward's two products.
+constexpr int64_t kTailRows = 56;
+// nn.LayerNorm's default, as add_layer_norm's.
+constexpr float kLayerNormEps = 1e-5f;
+
+// An encoder layer after its attention, for int8 weights: norm2(x1 + linear2(relu(linear1(x1))))
+// with x1 = norm1(src + out_proj(att)), by blocks of rows, every step of a block on one thread,
+// so no intermediate (the 528 x 2048 hidden rows above all) goes out to memory and back; the
+// layer norms and the products are per row, so per element the arithmetic of separate nodes.
+ValueId add_encoder_tail_int8(Graph& g, const std::string& name, const EncoderLayer& e, ValueId att, ValueId src,
+                              int64_t L) {
+    const PackedInt8* wo = e.attn.out->int8();
+    const PackedInt8* w1 = e.ffn.w1->int8();
+    const PackedInt8* w2 = e.ffn.w2->int8();
     const int64_t d = w2->n, ff = w1->n;
     const ValueId out = g.value(name, Shape{L, d});
-    const float* b1 = f.b1;
-    const float* b2 = f.b2;
+    const EncoderLayer* layer = &e;
     Graph* gp = &g;
-    g.add_node(name, "gemm", {x}, {out}, 2.0 * double(L) * double(d) * double(ff), [=] {
-        const float* in = gp->data(x);
+    g.add_node(name, "gemm", {att, src}, {out}, double(L) * double(d) * (double(d) + 2.0 * double(ff)), [=] {
+        const float* a = gp->data(att);
+        const float* s = gp->data(src);
         float* o = gp->data(out);
-        const int64_t blocks = (L + kFfnRows - 1) / kFfnRows;
+        const int64_t blocks = (L + kTailRows - 1) / kTailRows;
         current_pool().parallel_for(blocks, [&](int64_t b, int) {
-            const int64_t r0 = b * kFfnRows, rows = std::min(kFfnRows, L - r0);
-            thread_local ScratchBuffer hidden_buf;
-            float* hidden = hidden_buf.get<float>(static_cast<size_t>(kFfnRows * ff));
+            const int64_t r0 = b * kTailRows, rows = std::min(kTailRows, L - r0);
+            thread_local ScratchBuffer sum_buf, x1_buf, hidden_buf;
+            float* sum = sum_buf.get<float>(static_cast<size_t>(kTailRows * d));
+            float* x1 = x1_buf.get<float>(static_cast<size_t>(kTailRows * d));
+            float* hidden = hidden_buf.get<float>(static_cast<size_t>(kTailRows * ff));
+            // Inside a pool task the kernels below run on this thread only.
+            GemmEpilogue eo;
+            eo.bias = layer->attn.out_bias;
+            eo.residual = s + r0 * d;
+            eo.ldr = d;
+            eo.residual_after_sum = true;   // x + linear(x) as PyTorch rounds it
+            gemm_int8_packed(rows, a + r0 * d, d, *wo, sum, d, eo, false);
+            layer_norm(rows, d, sum, nullptr, layer->norm1.gamma, layer->norm1.beta, kLayerNormEps, x1);
             GemmEpilogue e1;
-            e1.bias = b1;
+            e1.bias = layer->ffn.b1;
             e1.relu = true;
-            gemm_int8_packed(rows, in + r0 * d, d, *w1, hidden, ff, e1, false);
+            gemm_int8_packed(rows, x1, d, *w1, hidden, ff, e1, false);
             GemmEpilogue e2;
-            e2.bias = b2;
-            e2.residual = in + r0 * d;
+            e2.bias = layer->ffn.b2;
+            e2.residual = x1;
             e2.ldr = d;
             e2.residual_after_sum = true;
-            gemm_int8_packed(rows, hidden, ff, *w2, o + r0 * d, d, e2, false);
+            gemm_int8_packed(rows, hidden, ff, *w2, sum, d, e2, false);
+            layer_norm(rows, d, sum, nullptr, layer->norm2.gamma, layer->norm2.beta, kLayerNormEps, o + r0 * d);
         });
     });
     return out;
 }
-
-}  // namespace
 
 Transformer load_transformer(const WeightsFile& f, const ExotConfig& cfg, LayerStore& st) {
     Transformer t;
@@ -168,15 +184,14 @@ ValueId add_encoder(Graph& g, const Transformer& t, ValueId src, ValueId pos, co
         const ValueId qk = add_linear(g, k, n + ".qk_proj", *e.attn.qk, e.attn.qk_bias, qk_in, L);
         const ValueId v = add_linear(g, k, n + ".v_proj", *e.attn.v, e.attn.v_bias, src, L);
         const ValueId att = add_attention(g, n + ".attention", t, L, L, qk, 0, 2 * d, qk, d, 2 * d, v, 0, d, mask);
+        if (e.attn.out->int8() && e.ffn.w1->int8() && e.ffn.w2->int8()) {
+            src = add_encoder_tail_int8(g, n + ".out_proj_ffn", e, att, src, L);
+            continue;
+        }
         const ValueId res1 = add_linear(g, k, n + ".out_proj", *e.attn.out, e.attn.out_bias, att, L, -1, 0, false, src);
         const ValueId x1 = add_layer_norm(g, n + ".norm1", res1, e.norm1.gamma, e.norm1.beta);
-        ValueId res2;
-        if (e.ffn.w1->int8() && e.ffn.w2->int8()) {
-            res2 = add_ffn_int8(g, n + ".ffn", e.ffn, x1, L);
-        } else {
-            const ValueId h = add_linear(g, k, n + ".linear1", *e.ffn.w1, e.ffn.b1, x1, L, -1, 0, true);
-            res2 = add_linear(g, k, n + ".linear2", *e.ffn.w2, e.ffn.b2, h, L, -1, 0, false, x1);
-        }
+        const ValueId h = add_linear(g, k, n + ".linear1", *e.ffn.w1, e.ffn.b1, x1, L, -1, 0, true);
+        const ValueId res2 = add_linear(g, k, n + ".linear2", *e.ffn.w2, e.ffn.b2, h, L, -1, 0, false, x1);
         src = add_layer_norm(g, n + ".norm2", res2, e.norm2.gamma, e.norm2.beta);
     }
     return src;

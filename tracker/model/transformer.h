@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "engine/graph.h"
@@ -70,6 +71,12 @@ struct Transformer {
 Transformer load_transformer(const WeightsFile& f, const ExotConfig& cfg, LayerStore& store);
 
 // src, pos: [L, d]; key_padding_mask: L bytes (nonzero = padding), read when the node runs.
+// An encoder layer after its attention output att, for int8 weights (all three matrices int8):
+// norm2(x1 + ffn(x1)) with x1 = norm1(src + out_proj(att)), as one node by blocks of rows
+// (add_encoder uses it at precision int8; the same bytes as the separate nodes).
+ValueId add_encoder_tail_int8(Graph& g, const std::string& name, const EncoderLayer& e, ValueId att, ValueId src,
+                              int64_t L);
+
 ValueId add_encoder(Graph& g, const Transformer& t, ValueId src, ValueId pos, const uint8_t* key_padding_mask,
                     int64_t L, const GemmKernelSet& k = our_gemm_kernels());
 // Returns hs [queries, d] after the decoder's final norm.
