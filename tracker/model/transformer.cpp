@@ -76,9 +76,10 @@ ValueId add_attention(Graph& g, const std::string& name, const Transformer& t, i
 }  // namespace
 
 // Query rows per task of the fused int8 encoder tail (add_encoder_tail_int8): a block's hidden
-// rows (kTailRows x ff fp32, 458 KB at ff = 2048; measured against 14 and 28) stay in the
-// worker's L2 between the feed-forward's two products.
-constexpr int64_t kTailRows = 56;
+// rows (kTailRows x ff fp32, 229 KB at ff = 2048) stay in the worker's L2 between the
+// feed-forward's two products. 14, 28 and 56 measured the same quiet frame (within noise); with
+// one core busy, 28 (19 tasks a layer) measured 1.34-1.38x the quiet frame, 56 1.36-1.45x.
+constexpr int64_t kTailRows = 28;
 // nn.LayerNorm's default, as add_layer_norm's.
 constexpr float kLayerNormEps = 1e-5f;
 
