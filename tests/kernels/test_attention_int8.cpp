@@ -198,7 +198,9 @@ TEST_CASE("softmax codes (AVX2, AVX-512): round(255 exp(x - max)) within one cod
     else MESSAGE("skipped the AVX2 softmax codes: this CPU has no AVX2");
     if (exot::isa_supported(Isa::Avx512)) forms.push_back({"avx512", exot::x86::softmax_codes_avx512});
     else MESSAGE("skipped the AVX-512 softmax codes: this CPU has no AVX-512");
-    for (const auto& [name, fn] : forms) {
+    for (const auto& form : forms) {
+        const char* name = form.first;   // not a structured binding: clang cannot capture those in INFO
+        const Fn fn = form.second;
         for (int64_t n : {1, 7, 8, 15, 16, 33, 528}) {
             const int64_t rows = 4, ldx = n + 3, ldc = n + 5;
             std::vector<float> x = random_vec(size_t(rows * ldx), uint32_t(n), -12.f, 12.f);
