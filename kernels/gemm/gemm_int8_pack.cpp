@@ -134,9 +134,14 @@ void pack_int8_strided(const float* b, int64_t K, int64_t N, int64_t ld_k, int64
     const Isa level = int8_kernel_level();
     const bool fresh = p.k != K || p.n != N || p.level != level;
     if (fresh) p = PackedInt8(K, N, level);   // zero-filled
+    if (K == 0 || N == 0) {   // no words; b may be null
+        std::fill(p.scale.begin(), p.scale.end(), 0.f);
+        std::fill(p.sum.begin(), p.sum.end(), 0);
+        return;
+    }
     // The SIMD forms write every word, scale and sum of the N columns (the panels' columns past N
     // stay zero from construction).
-    if (active_isa() != Isa::Scalar && K > 0 && (ld_k == 1 || ld_n == 1)) {
+    if (active_isa() != Isa::Scalar && (ld_k == 1 || ld_n == 1)) {
         uint32_t* words = p.panel(0);
         if (ld_n == 1) return gemm_detail::int8_pack_rows_avx2(b, K, N, ld_k, p.width, p.qmax, words, p.scale.data(), p.sum.data());
         return gemm_detail::int8_pack_columns_avx2(b, K, N, ld_n, p.width, p.qmax, words, p.scale.data(), p.sum.data());
